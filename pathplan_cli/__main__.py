@@ -1,0 +1,3 @@
+from pathplan_cli.cli import main
+
+main()
