@@ -1,0 +1,38 @@
+# pathplan: every target builds its own virtual environment in .venv if needed.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+SEEDS  ?= 0 1 2
+
+.PHONY: install demo test lint bench reproduce clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+## The main job: the paper's experiment (10^6 episodes) on the default world, with figures.
+demo: $(STAMP)
+	$(BIN)/pathplan plan worlds/fig1.yaml --deterministic --plot runs/demo-plan.png
+	$(BIN)/pathplan learn worlds/fig1.yaml --out runs/demo-$$(date +%Y%m%d-%H%M%S)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check pathplan_cli tests benchmarks scripts
+	$(BIN)/ruff format --check pathplan_cli tests benchmarks scripts
+
+bench: $(STAMP)
+	$(BIN)/pathplan bench worlds/fig1.yaml
+
+## The paper's Sect. 4 for each seed in SEEDS, then the figures and the table in docs/.
+reproduce: $(STAMP)
+	$(BIN)/python scripts/reproduce.py --seeds $(SEEDS) --out runs/reproduce --docs docs
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

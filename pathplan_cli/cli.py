@@ -1,0 +1,493 @@
+"""The ``pathplan`` command line: parse, call the library, report.
+
+Exit codes: 0 success, 2 bad input (a clear message, no traceback),
+1 internal error, 130 interrupted by the user (work done so far is kept).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import signal
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import numpy as np
+import typer
+from rich import box
+from rich.console import Console
+from rich.table import Table
+
+from pathplan_cli import config
+from pathplan_cli.errors import PathplanError
+
+app = typer.Typer(
+    name="pathplan",
+    help="Mobile-robot path planning as a discrete optimisation, with weights learned by REINFORCE.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+out = Console()
+err = Console(stderr=True)
+
+WorldArg = Annotated[
+    str, typer.Argument(help="World YAML (a path, or the name of a bundled world).", show_default=True)
+]
+ExperimentOpt = Annotated[
+    str, typer.Option("--experiment", "-e", help="Experiment YAML (a path, or a bundled name).")
+]
+WeightsOpt = Annotated[Optional[str], typer.Option("--weights", "-w", help="b1,b2,b3 (overrides the experiment).")]
+SeedOpt = Annotated[Optional[int], typer.Option("--seed", help="Random seed (overrides the experiment).")]
+TemperatureOpt = Annotated[
+    Optional[float], typer.Option("--temperature", "-T", help="Boltzmann temperature T (overrides the experiment).")
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of tables.")]
+RunArg = Annotated[Path, typer.Argument(help="A run directory made by `pathplan learn`.")]
+
+DEFAULT_WORLD = "worlds/fig1.yaml"
+DEFAULT_EXPERIMENT = "experiments/paper.yaml"
+
+
+def reports(fn: Callable) -> Callable:
+    """Turn library errors into exit code 2 with a clear message (no traceback)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except PathplanError as e:
+            err.print(f"[bold red]error:[/] {e}", highlight=False, markup=True, soft_wrap=True)
+            raise typer.Exit(2) from None
+
+    return wrapper
+
+
+def _load(world: str, experiment: str, **overrides: Any):
+    w = config.load_world(world)
+    e = config.load_experiment(experiment)
+    if overrides.get("weights") is not None:
+        overrides["weights"] = config.parse_weights(overrides["weights"])
+    return w, config.with_overrides(e, **overrides)
+
+
+def _fmt(x: float | None, nd: int = 2) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    return f"{x:.{nd}f}"
+
+
+def _pt(v) -> str:
+    return ",".join(f"{float(a):g}" for a in v)
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(f"{float(a):g}" for a in v) + ")"
+
+
+# ------------------------------------------------------------------------- worlds
+@app.command()
+@reports
+def worlds() -> None:
+    """List the bundled worlds and experiments."""
+    table = Table(title="Bundled worlds")
+    table.add_column("name")
+    table.add_column("arena")
+    table.add_column("obstacles", justify="right")
+    table.add_column("description")
+    for name, path in config.bundled("worlds").items():
+        w = config.load_world(path)
+        table.add_row(name, f"{w.arena.width:g} x {w.arena.height:g}", str(len(w.obstacles)), w.description)
+    out.print(table)
+    exps = Table(title="Bundled experiments")
+    exps.add_column("name")
+    exps.add_column("description")
+    for name, path in config.bundled("experiments").items():
+        exps.add_row(name, config.load_experiment(path).description)
+    out.print(exps)
+
+
+# --------------------------------------------------------------------------- plan
+@app.command()
+@reports
+def plan(
+    world: WorldArg = DEFAULT_WORLD,
+    experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
+    deterministic: Annotated[
+        bool, typer.Option("--deterministic", "-d", help="argmin at every step (T -> 0), as the paper's Figs. 5-6.")
+    ] = False,
+    temperature: TemperatureOpt = None,
+    weights: WeightsOpt = None,
+    seed: SeedOpt = None,
+    as_json: JsonOpt = False,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="Draw the world and the path to this PNG.")] = None,
+    steps: Annotated[bool, typer.Option("--steps", help="Add a per-step table of the objective's terms.")] = False,
+) -> None:
+    """Plan one episode (stochastic at T by default) and report it."""
+    from pathplan_cli.episode import rollout
+    from pathplan_cli.objective import Scene
+
+    if deterministic and temperature is not None:
+        raise PathplanError("--deterministic and --temperature exclude each other")
+    w, e = _load(world, experiment, weights=weights, temperature=temperature, seed=seed)
+    scene = Scene.build(w, e)
+    b = np.array(e.objective.weights)
+    uniforms = None if deterministic else np.random.default_rng(e.learning.seed).random(scene.max_steps)
+    ep = rollout(scene, b, e.policy.temperature, e.reward, uniforms)
+    if plot is not None:
+        from pathplan_cli.plots import plot_episode
+
+        mode = "deterministic" if deterministic else f"T = {e.policy.temperature:g}, seed {e.learning.seed}"
+        plot_episode(w, ep, plot, title=f"{w.name}: b = {_vec(b)}, {mode}")
+    if as_json:
+        doc = ep.summary()
+        doc.update(
+            world=w.name,
+            mode="deterministic" if deterministic else "stochastic",
+            temperature=None if deterministic else e.policy.temperature,
+            seed=None if deterministic else e.learning.seed,
+        )
+        if steps:
+            doc["steps_table"] = _steps_rows(ep)
+        sys.stdout.write(json.dumps(doc) + "\n")
+        return
+    mode = "deterministic (argmin)" if deterministic else f"stochastic, T = {e.policy.temperature:g}, seed {e.learning.seed}"
+    t = Table(title=f"plan: {w.name} - {mode}", show_header=False)
+    t.add_column(style="bold")
+    t.add_column()
+    t.add_row("weights b", _vec(b))
+    t.add_row("arrived", f"yes, at t = {ep.arrival_time}" if ep.arrived else f"no (timeout after {ep.steps} steps)")
+    t.add_row("collisions", ", ".join(f"t = {s}" for s in ep.collision_steps) or "none")
+    t.add_row("min clearance", _fmt(ep.min_clearance))
+    t.add_row("R = c1 R_time + c2 R_dist", f"{ep.R:.3f}  (R_time {ep.R_time:.3f}, R_dist {ep.R_dist:.3f})")
+    if plot is not None:
+        t.add_row("plot", str(plot))
+    out.print(t)
+    if steps:
+        st = Table(
+            title=f"per step: chosen v_t vs the best alternative; pi at T = {e.policy.temperature:g}",
+            caption="* = the move r_t -> r_t+1 collides",
+            box=box.SIMPLE_HEAD,
+            padding=(0, 0),
+            pad_edge=False,
+            show_edge=False,
+        )
+        for col in ("t", "r_t", "v_t", "E_goal", "E_smth", "E_clsn", "E_v", "alt v", "alt E_v", "pi(v_t)"):
+            st.add_column(col, justify="right", min_width=len(col))
+        for row in _steps_rows(ep):
+            st.add_row(
+                f"{row['t']}{'*' if row['collision'] else ''}",
+                _pt(row["position"]),
+                _pt(row["velocity"]),
+                f"{row['E_goal']:.1f}",
+                f"{row['E_smth']:.1f}",
+                f"{row['E_clsn']:.1f}",
+                f"{row['E_v']:.1f}",
+                _pt(row["alt_velocity"]),
+                f"{row['alt_E_v']:.1f}",
+                f"{row['pi']:.2g}",
+            )
+        out.print(st)
+
+
+def _steps_rows(ep) -> list[dict]:
+    rows = []
+    coll = set(ep.collision_steps)
+    for t in range(ep.steps):
+        rows.append(
+            {
+                "t": t,
+                "position": ep.positions[t].tolist(),
+                "velocity": ep.velocities[t].tolist(),
+                "E_goal": float(ep.terms[t, 0]),
+                "E_smth": float(ep.terms[t, 1]),
+                "E_clsn": float(ep.terms[t, 2]),
+                "E_v": float(ep.energy[t]),
+                "alt_velocity": ep.alt_velocity[t].tolist(),
+                "alt_terms": ep.alt_terms[t].tolist(),
+                "alt_E_v": float(ep.alt_energy[t]),
+                "pi": float(ep.prob[t]),
+                "collision": (t + 1) in coll,
+            }
+        )
+    return rows
+
+
+# -------------------------------------------------------------------------- learn
+class _Stop:
+    """SIGINT/SIGTERM set a flag; the learning loop stops at the next chunk boundary."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._old: dict[int, Any] = {}
+
+    def __enter__(self) -> _Stop:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame) -> None:
+        if self.requested:  # a second Ctrl-C: give up at once
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+    def __call__(self) -> bool:
+        return self.requested
+
+
+class _Window:
+    """Running mean of the last ``size`` values in a ring buffer (flat memory)."""
+
+    def __init__(self, size: int) -> None:
+        self.buf = np.zeros(size)
+        self.n = 0
+
+    def push(self, x: np.ndarray) -> None:
+        x = x[-len(self.buf) :]
+        idx = (self.n + np.arange(len(x))) % len(self.buf)
+        self.buf[idx] = x
+        self.n += len(x)
+
+    def mean(self) -> float:
+        m = min(self.n, len(self.buf))
+        return float(self.buf[:m].mean()) if m else float("nan")
+
+
+@app.command()
+@reports
+def learn(
+    world: WorldArg = DEFAULT_WORLD,
+    experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
+    episodes: Annotated[Optional[int], typer.Option("--episodes", "-n", help="Episodes in all (overrides the experiment).")] = None,
+    seed: SeedOpt = None,
+    weights: WeightsOpt = None,
+    temperature: TemperatureOpt = None,
+    batch: Annotated[
+        Optional[int], typer.Option("--batch", "-B", help="Variant: B episodes at frozen b per update (1 = the paper).")
+    ] = None,
+    out_dir: Annotated[Optional[Path], typer.Option("--out", "-o", help="Run directory (default runs/<time>-<world>).")] = None,
+    resume: Annotated[Optional[Path], typer.Option("--resume", help="Continue the run in this directory.")] = None,
+    path_every: Annotated[int, typer.Option("--path-every", help="Log every Nth path as a Foxglove SceneUpdate.")] = 1000,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Do not render the figures at the end.")] = False,
+    checkpoint_every: Annotated[int, typer.Option("--checkpoint-every", help="Episodes between checkpoints.")] = 50_000,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+) -> None:
+    """Learn the weights b_k by REINFORCE (Eq. 16), logging every episode."""
+    from pathplan_cli import runs
+    from pathplan_cli.kernels import make_runner
+    from pathplan_cli.learn import LearnerState, run
+    from pathplan_cli.log import RunLog
+    from pathplan_cli.objective import Scene
+
+    if resume is not None:
+        if any(x is not None for x in (seed, weights, temperature, batch, out_dir)) or world != DEFAULT_WORLD:
+            raise PathplanError("--resume takes its world and experiment from the run; only --episodes may change")
+        run_dir = resume
+        w, e = runs.load_inputs(run_dir)
+        if episodes is not None:
+            e = config.with_overrides(e, episodes=episodes)
+        state = runs.load_checkpoint(run_dir)
+        initial = list(runs.load_weights(run_dir)["initial"]) if (run_dir / "weights.json").exists() else list(
+            e.objective.weights
+        )
+    else:
+        w, e = _load(world, experiment, weights=weights, temperature=temperature, seed=seed, episodes=episodes, batch=batch)
+        if out_dir is None:
+            run_dir = runs.new_run_dir(Path("runs"), w)
+        else:
+            run_dir = out_dir
+            if (run_dir / "checkpoint.json").exists():
+                raise PathplanError(f"{run_dir}: already holds a run; use --resume {run_dir} to continue it")
+            run_dir.mkdir(parents=True, exist_ok=True)
+        runs.save_inputs(run_dir, w, e)
+        state = LearnerState.start(e)
+        initial = list(e.objective.weights)
+    total = e.learning.episodes
+    if total % e.learning.batch:
+        raise PathplanError(f"episodes ({total}) must be a multiple of batch ({e.learning.batch})")
+    if state.episode > total:
+        raise PathplanError(f"the run already has {state.episode} episodes, more than --episodes {total}")
+    scene = Scene.build(w, e)
+    runner = make_runner(scene, e)
+    window = _Window(10_000)
+    warned: set[str] = set()
+    last_ckpt = state.episode
+    t0 = time.perf_counter()
+    start_episode = state.episode
+    collisions = 0
+    R_all_first: list[float] = []
+
+    def warn_once(key: str, msg: str, progress=None) -> None:
+        if key not in warned:
+            warned.add(key)
+            (progress.console if progress is not None else err).print(f"[bold yellow]warning:[/] {msg}")
+
+    progress = None
+    if not quiet:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        progress = Progress(
+            TextColumn("[bold]learn"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]:>8} ep/s"),
+            TimeRemainingColumn(),
+            TextColumn("R̄(10k) {task.fields[rbar]}  b {task.fields[b]}"),
+            console=err,
+            transient=False,
+        )
+
+    with RunLog(run_dir, w, e, path_every=path_every, append=resume is not None) as log, _Stop() as stop:
+        task = None
+        if progress is not None:
+            progress.start()
+            task = progress.add_task("learn", total=total, completed=state.episode, rate="-", rbar="-", b=_vec(state.b))
+
+        def on_chunk(b, st) -> None:
+            nonlocal last_ckpt, collisions
+            log.write(b)
+            window.push(b.R[: b.n])
+            collisions += int(b.collided[: b.n].any(axis=1).sum())
+            if len(R_all_first) < 10_000:
+                R_all_first.extend(b.R[: min(b.n, 10_000 - len(R_all_first))].tolist())
+            if st.b[2] < 0:
+                warn_once(
+                    "b3",
+                    f"b3 = {st.b[2]:.4g} < 0 at episode {st.episode}: D_clsn now attracts the robot into "
+                    "obstacles; R will drop to 0 and learning will stop (try clip_weights: true)",
+                    progress,
+                )
+            if window.n >= 10_000 and window.mean() == 0.0:
+                warn_once(
+                    "dead",
+                    f"R has been 0 for the last 10,000 episodes (episode {st.episode}): the updates are 0 and "
+                    "the run is dead",
+                    progress,
+                )
+            if st.episode - last_ckpt >= checkpoint_every:
+                log.flush()
+                runs.save_checkpoint(run_dir, st)
+                last_ckpt = st.episode
+            if progress is not None:
+                rate = (st.episode - start_episode) / max(time.perf_counter() - t0, 1e-9)
+                progress.update(task, completed=st.episode, rate=f"{rate:,.0f}", rbar=f"{window.mean():.3f}", b=_vec(np.round(st.b, 4)))
+
+        try:
+            run(scene, e, state, total, runner=runner, on_chunk=on_chunk, should_stop=stop)
+        finally:
+            if progress is not None:
+                progress.stop()
+            log.flush()
+            runs.save_checkpoint(run_dir, state)
+            runs.save_weights(run_dir, initial, state)
+    wall = time.perf_counter() - t0
+    done = state.episode - start_episode
+    t = Table(title=f"learn: {w.name}", show_header=False)
+    t.add_column(style="bold")
+    t.add_column()
+    t.add_row("run directory", str(run_dir))
+    t.add_row("episodes", f"{state.episode:,} of {total:,}" + ("  [yellow](stopped early; --resume to continue)[/]" if state.episode < total else ""))
+    t.add_row("wall time", f"{wall:.1f} s ({done / max(wall, 1e-9):,.0f} episodes/s)")
+    t.add_row("weights b", f"{_vec(initial)} -> {_vec(np.round(state.b, 5))}")
+    if R_all_first and start_episode == 0:
+        t.add_row("mean R, first 10k", f"{np.mean(R_all_first):.3f}")
+    t.add_row("mean R, last 10k", f"{window.mean():.3f}")
+    t.add_row("episodes with a collision", f"{collisions:,} of {done:,}")
+    out.print(t)
+    if not no_plots and done > 0:
+        from pathplan_cli.plots import plot_run
+
+        files = plot_run(run_dir)
+        out.print("figures: " + ", ".join(str(f) for f in files))
+    if state.episode < total:
+        raise typer.Exit(130)
+
+
+# ----------------------------------------------------------------------- evaluate
+@app.command()
+@reports
+def evaluate(
+    world: WorldArg = DEFAULT_WORLD,
+    experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
+    weights: WeightsOpt = None,
+    from_run: Annotated[Optional[Path], typer.Option("--from", help="Evaluate a run's initial and learned weights.")] = None,
+    episodes: Annotated[int, typer.Option("--episodes", "-n", help="Stochastic episodes per weight vector.")] = 10_000,
+    seed: SeedOpt = None,
+    temperature: TemperatureOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """The deterministic path and the stochastic policy's statistics for fixed weights."""
+    from pathplan_cli import evaluate as ev
+    from pathplan_cli import runs
+    from pathplan_cli.kernels import make_runner
+    from pathplan_cli.objective import Scene
+
+    if episodes < 2:
+        raise PathplanError("--episodes must be at least 2")
+    if from_run is not None:
+        if weights is not None:
+            raise PathplanError("--weights and --from exclude each other")
+        w, e = runs.load_inputs(from_run)
+        e = config.with_overrides(e, seed=seed, temperature=temperature)
+        wj = runs.load_weights(from_run)
+        columns = {"initial": wj["initial"], "learned": wj["final"]}
+    else:
+        w, e = _load(world, experiment, weights=weights, seed=seed, temperature=temperature)
+        columns = {"weights": list(e.objective.weights)}
+    scene = Scene.build(w, e)
+    result: dict[str, Any] = {"world": w.name, "temperature": e.policy.temperature, "episodes": episodes}
+    for name, b in columns.items():
+        det = ev.describe(ev.deterministic(scene, e, np.array(b)))
+        sto = ev.stochastic(scene, e, np.array(b), episodes, e.learning.seed, runner_factory=make_runner)
+        result[name] = {"weights": list(b), "deterministic": det, "stochastic": sto}
+    if as_json:
+        sys.stdout.write(json.dumps(result) + "\n")
+        return
+    t = Table(title=f"evaluate: {w.name} (T = {e.policy.temperature:g}, {episodes:,} episodes, seed {e.learning.seed})")
+    t.add_column("")
+    for name in columns:
+        t.add_column(name, justify="right")
+    rows = result
+    t.add_row("weights b", *[_vec(rows[n]["weights"]) for n in columns])
+    t.add_section()
+    t.add_row("[bold]deterministic path", *[""] * len(columns))
+    t.add_row("arrival time", *[str(rows[n]["deterministic"]["arrival_time"] or "timeout") for n in columns])
+    t.add_row("collision times", *[", ".join(map(str, rows[n]["deterministic"]["collision_steps"])) or "none" for n in columns])
+    t.add_row("min clearance", *[_fmt(rows[n]["deterministic"]["min_clearance"]) for n in columns])
+    t.add_row("R (R_time, R_dist)", *[
+        f"{rows[n]['deterministic']['R']:.2f} ({rows[n]['deterministic']['R_time']:.2f}, {rows[n]['deterministic']['R_dist']:.2f})"
+        for n in columns
+    ])
+    t.add_section()
+    t.add_row("[bold]stochastic policy", *[""] * len(columns))
+    for k in ("R", "R_time", "R_dist", "min_clearance"):
+        t.add_row(f"{k} mean ± sd", *[f"{rows[n]['stochastic'][k]['mean']:.3f} ± {rows[n]['stochastic'][k]['sd']:.3f}" for n in columns])
+    t.add_row("collision rate", *[f"{rows[n]['stochastic']['collision_rate']:.3f}" for n in columns])
+    t.add_row("arrival rate", *[f"{rows[n]['stochastic']['arrival_rate']:.3f}" for n in columns])
+    t.add_row("mean arrival time", *[_fmt(rows[n]["stochastic"]["mean_arrival_time"]) for n in columns])
+    out.print(t)
+
+
+def main() -> None:
+    """Console entry point: library errors exit 2, anything unexpected exits 1."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        err.print("interrupted")
+        sys.exit(130)
+    except SystemExit:
+        raise
+    except Exception as e:  # an internal error: say so plainly, keep the details short
+        err.print(f"[bold red]internal error:[/] {type(e).__name__}: {e}")
+        err.print("This is a bug in pathplan; please report it with the command you ran.")
+        sys.exit(1)

@@ -1,0 +1,76 @@
+"""Score fixed weights: the deterministic path and the stochastic policy's statistics.
+
+No learning happens here: episodes run through the same chunk runner as
+``learn`` with ``epsilon = 0``, so ``b`` stays fixed and the randomness
+contract is the same (``n`` episodes read ``rng.random((n, max_steps))``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pathplan_cli.config import Experiment
+from pathplan_cli.episode import Episode, rollout
+from pathplan_cli.learn import ChunkRunner, LearnerState, reference_chunk, run
+from pathplan_cli.objective import Scene
+from pathplan_cli.records import EpisodeBatch
+
+
+def deterministic(scene: Scene, experiment: Experiment, weights: np.ndarray) -> Episode:
+    """The ``T -> 0`` path of the paper's Figs. 5-6 (argmin at every step)."""
+    return rollout(scene, np.asarray(weights, float), experiment.policy.temperature, experiment.reward)
+
+
+def stochastic(
+    scene: Scene,
+    experiment: Experiment,
+    weights: np.ndarray,
+    episodes: int,
+    seed: int,
+    runner_factory=None,
+) -> dict:
+    """Mean and spread of R, R_time, R_dist, collision and arrival rates over ``episodes``."""
+    frozen = experiment.model_copy(
+        update={
+            "learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0}),
+            "objective": experiment.objective.model_copy(update={"weights": tuple(float(w) for w in weights)}),
+        }
+    )
+    runner: ChunkRunner = runner_factory(scene, frozen) if runner_factory else reference_chunk
+    state = LearnerState(b=np.asarray(weights, float).copy(), rng=np.random.default_rng(seed))
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in ("R", "R_time", "R_dist", "collided", "arrived", "steps", "dmin")}
+
+    def collect(batch: EpisodeBatch, _state: LearnerState) -> None:
+        n = batch.n
+        cols["R"].append(batch.R[:n].copy())
+        cols["R_time"].append(batch.R_time[:n].copy())
+        cols["R_dist"].append(batch.R_dist[:n].copy())
+        cols["collided"].append(batch.collided[:n].any(axis=1))
+        cols["arrived"].append(batch.arrived[:n].copy())
+        cols["steps"].append(batch.steps[:n].copy())
+        cols["dmin"].append(batch.min_clearance[:n].copy())
+
+    run(scene, frozen, state, episodes, runner=runner, on_chunk=collect)
+    a = {k: np.concatenate(v) for k, v in cols.items()}
+    arrived = a["arrived"]
+    out = {"episodes": int(len(a["R"])), "seed": seed, "weights": [float(w) for w in weights]}
+    for k in ("R", "R_time", "R_dist"):
+        out[k] = {"mean": float(a[k].mean()), "sd": float(a[k].std(ddof=1)) if len(a[k]) > 1 else 0.0}
+    out["min_clearance"] = {"mean": float(a["dmin"].mean()), "sd": float(a["dmin"].std(ddof=1)) if len(a["dmin"]) > 1 else 0.0}
+    out["collision_rate"] = float(a["collided"].mean())
+    out["arrival_rate"] = float(arrived.mean())
+    out["mean_arrival_time"] = float(a["steps"][arrived].mean()) if arrived.any() else None
+    return out
+
+
+def describe(ep: Episode) -> dict:
+    """The deterministic path's outcome, JSON-ready."""
+    return {
+        "arrived": ep.arrived,
+        "arrival_time": ep.arrival_time,
+        "collision_steps": list(ep.collision_steps),
+        "min_clearance": ep.min_clearance,
+        "R": ep.R,
+        "R_time": ep.R_time,
+        "R_dist": ep.R_dist,
+    }
