@@ -66,15 +66,16 @@ class Polygon(_Strict):
     def _simple(self) -> Polygon:
         v = self.vertices
         n = len(v)
-        area = 0.5 * sum(v[i][0] * v[(i + 1) % n][1] - v[(i + 1) % n][0] * v[i][1] for i in range(n))
-        if abs(area) < 1e-12:
-            raise ValueError("polygon has zero area")
         for i in range(n):
             for j in range(i + 1, n):
                 if j == i + 1 or (i == 0 and j == n - 1):
                     continue  # adjacent edges share a vertex
                 if _segments_cross(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
                     raise ValueError(f"polygon is not simple: edge {i} crosses edge {j}")
+        # after the crossing test: a bow-tie's signed area can cancel to 0
+        area = 0.5 * sum(v[i][0] * v[(i + 1) % n][1] - v[(i + 1) % n][0] * v[i][1] for i in range(n))
+        if abs(area) < 1e-12:
+            raise ValueError("polygon has zero area")
         return self
 
 
