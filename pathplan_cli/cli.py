@@ -11,10 +11,9 @@ import json
 import math
 import signal
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any
 
 import numpy as np
 import typer
@@ -38,13 +37,11 @@ err = Console(stderr=True)
 WorldArg = Annotated[
     str, typer.Argument(help="World YAML (a path, or the name of a bundled world).", show_default=True)
 ]
-ExperimentOpt = Annotated[
-    str, typer.Option("--experiment", "-e", help="Experiment YAML (a path, or a bundled name).")
-]
-WeightsOpt = Annotated[Optional[str], typer.Option("--weights", "-w", help="b1,b2,b3 (overrides the experiment).")]
-SeedOpt = Annotated[Optional[int], typer.Option("--seed", help="Random seed (overrides the experiment).")]
+ExperimentOpt = Annotated[str, typer.Option("--experiment", "-e", help="Experiment YAML (a path, or a bundled name).")]
+WeightsOpt = Annotated[str | None, typer.Option("--weights", "-w", help="b1,b2,b3 (overrides the experiment).")]
+SeedOpt = Annotated[int | None, typer.Option("--seed", help="Random seed (overrides the experiment).")]
 TemperatureOpt = Annotated[
-    Optional[float], typer.Option("--temperature", "-T", help="Boltzmann temperature T (overrides the experiment).")
+    float | None, typer.Option("--temperature", "-T", help="Boltzmann temperature T (overrides the experiment).")
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of tables.")]
 RunArg = Annotated[Path, typer.Argument(help="A run directory made by `pathplan learn`.")]
@@ -126,7 +123,7 @@ def plan(
     weights: WeightsOpt = None,
     seed: SeedOpt = None,
     as_json: JsonOpt = False,
-    plot: Annotated[Optional[Path], typer.Option("--plot", help="Draw the world and the path to this PNG.")] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Draw the world and the path to this PNG.")] = None,
     steps: Annotated[bool, typer.Option("--steps", help="Add a per-step table of the objective's terms.")] = False,
 ) -> None:
     """Plan one episode (stochastic at T by default) and report it."""
@@ -157,7 +154,11 @@ def plan(
             doc["steps_table"] = _steps_rows(ep)
         sys.stdout.write(json.dumps(doc) + "\n")
         return
-    mode = "deterministic (argmin)" if deterministic else f"stochastic, T = {e.policy.temperature:g}, seed {e.learning.seed}"
+    mode = (
+        "deterministic (argmin)"
+        if deterministic
+        else f"stochastic, T = {e.policy.temperature:g}, seed {e.learning.seed}"
+    )
     t = Table(title=f"plan: {w.name} - {mode}", show_header=False)
     t.add_column(style="bold")
     t.add_column()
@@ -245,171 +246,104 @@ class _Stop:
         return self.requested
 
 
-class _Window:
-    """Running mean of the last ``size`` values in a ring buffer (flat memory)."""
-
-    def __init__(self, size: int) -> None:
-        self.buf = np.zeros(size)
-        self.n = 0
-
-    def push(self, x: np.ndarray) -> None:
-        x = x[-len(self.buf) :]
-        idx = (self.n + np.arange(len(x))) % len(self.buf)
-        self.buf[idx] = x
-        self.n += len(x)
-
-    def mean(self) -> float:
-        m = min(self.n, len(self.buf))
-        return float(self.buf[:m].mean()) if m else float("nan")
-
-
 @app.command()
 @reports
 def learn(
     world: WorldArg = DEFAULT_WORLD,
     experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
-    episodes: Annotated[Optional[int], typer.Option("--episodes", "-n", help="Episodes in all (overrides the experiment).")] = None,
+    episodes: Annotated[
+        int | None, typer.Option("--episodes", "-n", help="Episodes in all (overrides the experiment).")
+    ] = None,
     seed: SeedOpt = None,
     weights: WeightsOpt = None,
     temperature: TemperatureOpt = None,
     batch: Annotated[
-        Optional[int], typer.Option("--batch", "-B", help="Variant: B episodes at frozen b per update (1 = the paper).")
+        int | None, typer.Option("--batch", "-B", help="Variant: B episodes at frozen b per update (1 = the paper).")
     ] = None,
-    out_dir: Annotated[Optional[Path], typer.Option("--out", "-o", help="Run directory (default runs/<time>-<world>).")] = None,
-    resume: Annotated[Optional[Path], typer.Option("--resume", help="Continue the run in this directory.")] = None,
-    path_every: Annotated[int, typer.Option("--path-every", help="Log every Nth path as a Foxglove SceneUpdate.")] = 1000,
+    out_dir: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Run directory (default runs/<time>-<world>).")
+    ] = None,
+    resume: Annotated[Path | None, typer.Option("--resume", help="Continue the run in this directory.")] = None,
+    path_every: Annotated[
+        int, typer.Option("--path-every", help="Log every Nth path as a Foxglove SceneUpdate.")
+    ] = 1000,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Do not render the figures at the end.")] = False,
     checkpoint_every: Annotated[int, typer.Option("--checkpoint-every", help="Episodes between checkpoints.")] = 50_000,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
-    """Learn the weights b_k by REINFORCE (Eq. 16), logging every episode."""
-    from pathplan_cli import runs
-    from pathplan_cli.kernels import make_runner
-    from pathplan_cli.learn import LearnerState, run
-    from pathplan_cli.log import RunLog
-    from pathplan_cli.objective import Scene
+    """Learn the weights b_k by REINFORCE (Eq. 16), logging every episode to MCAP."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from pathplan_cli import training
 
     if resume is not None:
         if any(x is not None for x in (seed, weights, temperature, batch, out_dir)) or world != DEFAULT_WORLD:
             raise PathplanError("--resume takes its world and experiment from the run; only --episodes may change")
         run_dir = resume
-        w, e = runs.load_inputs(run_dir)
-        if episodes is not None:
-            e = config.with_overrides(e, episodes=episodes)
-        state = runs.load_checkpoint(run_dir)
-        initial = list(runs.load_weights(run_dir)["initial"]) if (run_dir / "weights.json").exists() else list(
-            e.objective.weights
-        )
+        if not (run_dir / "checkpoint.json").exists():
+            raise PathplanError(f"{run_dir}: no checkpoint.json to resume from")
     else:
-        w, e = _load(world, experiment, weights=weights, temperature=temperature, seed=seed, episodes=episodes, batch=batch)
-        if out_dir is None:
-            run_dir = runs.new_run_dir(Path("runs"), w)
-        else:
-            run_dir = out_dir
-            if (run_dir / "checkpoint.json").exists():
-                raise PathplanError(f"{run_dir}: already holds a run; use --resume {run_dir} to continue it")
-            run_dir.mkdir(parents=True, exist_ok=True)
-        runs.save_inputs(run_dir, w, e)
-        state = LearnerState.start(e)
-        initial = list(e.objective.weights)
-    total = e.learning.episodes
-    if total % e.learning.batch:
-        raise PathplanError(f"episodes ({total}) must be a multiple of batch ({e.learning.batch})")
-    if state.episode > total:
-        raise PathplanError(f"the run already has {state.episode} episodes, more than --episodes {total}")
-    scene = Scene.build(w, e)
-    runner = make_runner(scene, e)
-    window = _Window(10_000)
-    warned: set[str] = set()
-    last_ckpt = state.episode
-    t0 = time.perf_counter()
-    start_episode = state.episode
-    collisions = 0
-    R_all_first: list[float] = []
-
-    def warn_once(key: str, msg: str, progress=None) -> None:
-        if key not in warned:
-            warned.add(key)
-            (progress.console if progress is not None else err).print(f"[bold yellow]warning:[/] {msg}")
-
-    progress = None
-    if not quiet:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
-        progress = Progress(
-            TextColumn("[bold]learn"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[rate]:>8} ep/s"),
-            TimeRemainingColumn(),
-            TextColumn("R̄(10k) {task.fields[rbar]}  b {task.fields[b]}"),
-            console=err,
-            transient=False,
+        w, e = _load(
+            world, experiment, weights=weights, temperature=temperature, seed=seed, episodes=episodes, batch=batch
         )
+        run_dir = training.start(w, e, out_dir)
+    progress = Progress(
+        TextColumn("[bold]learn"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]} ep/s"),
+        TimeRemainingColumn(),
+        TextColumn("R̄(10k) {task.fields[rbar]}  b {task.fields[b]}"),
+        console=err,
+        disable=quiet,
+    )
+    with progress, _Stop() as stop:
+        task = progress.add_task("learn", total=None, rate="-", rbar="-", b="-")
 
-    with RunLog(run_dir, w, e, path_every=path_every, append=resume is not None) as log, _Stop() as stop:
-        task = None
-        if progress is not None:
-            progress.start()
-            task = progress.add_task("learn", total=total, completed=state.episode, rate="-", rbar="-", b=_vec(state.b))
+        def on_progress(st, total, rate, rbar) -> None:
+            progress.update(
+                task,
+                total=total,
+                completed=st.episode,
+                rate=f"{rate:,.0f}",
+                rbar=f"{rbar:.3f}",
+                b=_vec(np.round(st.b, 4)),
+            )
 
-        def on_chunk(b, st) -> None:
-            nonlocal last_ckpt, collisions
-            log.write(b)
-            window.push(b.R[: b.n])
-            collisions += int(b.collided[: b.n].any(axis=1).sum())
-            if len(R_all_first) < 10_000:
-                R_all_first.extend(b.R[: min(b.n, 10_000 - len(R_all_first))].tolist())
-            if st.b[2] < 0:
-                warn_once(
-                    "b3",
-                    f"b3 = {st.b[2]:.4g} < 0 at episode {st.episode}: D_clsn now attracts the robot into "
-                    "obstacles; R will drop to 0 and learning will stop (try clip_weights: true)",
-                    progress,
-                )
-            if window.n >= 10_000 and window.mean() == 0.0:
-                warn_once(
-                    "dead",
-                    f"R has been 0 for the last 10,000 episodes (episode {st.episode}): the updates are 0 and "
-                    "the run is dead",
-                    progress,
-                )
-            if st.episode - last_ckpt >= checkpoint_every:
-                log.flush()
-                runs.save_checkpoint(run_dir, st)
-                last_ckpt = st.episode
-            if progress is not None:
-                rate = (st.episode - start_episode) / max(time.perf_counter() - t0, 1e-9)
-                progress.update(task, completed=st.episode, rate=f"{rate:,.0f}", rbar=f"{window.mean():.3f}", b=_vec(np.round(st.b, 4)))
+        def on_warning(msg: str) -> None:
+            progress.console.print(f"[bold yellow]warning:[/] {msg}")
 
-        try:
-            run(scene, e, state, total, runner=runner, on_chunk=on_chunk, should_stop=stop)
-        finally:
-            if progress is not None:
-                progress.stop()
-            log.flush()
-            runs.save_checkpoint(run_dir, state)
-            runs.save_weights(run_dir, initial, state)
-    wall = time.perf_counter() - t0
-    done = state.episode - start_episode
-    t = Table(title=f"learn: {w.name}", show_header=False)
+        summary = training.train(
+            run_dir,
+            episodes=episodes if resume is not None else None,
+            path_every=path_every,
+            checkpoint_every=checkpoint_every,
+            on_progress=on_progress,
+            on_warning=on_warning,
+            should_stop=stop,
+        )
+    t = Table(title=f"learn: {run_dir.name}", show_header=False)
     t.add_column(style="bold")
     t.add_column()
     t.add_row("run directory", str(run_dir))
-    t.add_row("episodes", f"{state.episode:,} of {total:,}" + ("  [yellow](stopped early; --resume to continue)[/]" if state.episode < total else ""))
-    t.add_row("wall time", f"{wall:.1f} s ({done / max(wall, 1e-9):,.0f} episodes/s)")
-    t.add_row("weights b", f"{_vec(initial)} -> {_vec(np.round(state.b, 5))}")
-    if R_all_first and start_episode == 0:
-        t.add_row("mean R, first 10k", f"{np.mean(R_all_first):.3f}")
-    t.add_row("mean R, last 10k", f"{window.mean():.3f}")
-    t.add_row("episodes with a collision", f"{collisions:,} of {done:,}")
+    left = "" if summary.finished else "  [yellow](stopped early: --resume to continue)[/]"
+    t.add_row("episodes", f"{summary.episodes:,} of {summary.total:,}{left}")
+    rate = summary.new_episodes / max(summary.wall_seconds, 1e-9)
+    t.add_row("wall time", f"{summary.wall_seconds:.1f} s ({rate:,.0f} episodes/s)")
+    t.add_row("weights b", f"{_vec(summary.initial)} -> {_vec(np.round(summary.final, 5))}")
+    if summary.mean_R_first is not None:
+        t.add_row("mean R, first 10k episodes", f"{summary.mean_R_first:.3f}")
+    t.add_row("mean R, last 10k episodes", f"{summary.mean_R_last:.3f}")
+    t.add_row("episodes with a collision", f"{summary.collision_episodes:,} of {summary.new_episodes:,}")
+    for msg in summary.warnings:
+        t.add_row("[yellow]warning", msg)
     out.print(t)
-    if not no_plots and done > 0:
+    if not no_plots and summary.new_episodes > 0:
         from pathplan_cli.plots import plot_run
 
         files = plot_run(run_dir)
         out.print("figures: " + ", ".join(str(f) for f in files))
-    if state.episode < total:
+    if not summary.finished:
         raise typer.Exit(130)
 
 
@@ -420,7 +354,9 @@ def evaluate(
     world: WorldArg = DEFAULT_WORLD,
     experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
     weights: WeightsOpt = None,
-    from_run: Annotated[Optional[Path], typer.Option("--from", help="Evaluate a run's initial and learned weights.")] = None,
+    from_run: Annotated[
+        Path | None, typer.Option("--from", help="Evaluate a run's initial and learned weights.")
+    ] = None,
     episodes: Annotated[int, typer.Option("--episodes", "-n", help="Stochastic episodes per weight vector.")] = 10_000,
     seed: SeedOpt = None,
     temperature: TemperatureOpt = None,
@@ -462,16 +398,25 @@ def evaluate(
     t.add_section()
     t.add_row("[bold]deterministic path", *[""] * len(columns))
     t.add_row("arrival time", *[str(rows[n]["deterministic"]["arrival_time"] or "timeout") for n in columns])
-    t.add_row("collision times", *[", ".join(map(str, rows[n]["deterministic"]["collision_steps"])) or "none" for n in columns])
+    t.add_row(
+        "collision times",
+        *[", ".join(map(str, rows[n]["deterministic"]["collision_steps"])) or "none" for n in columns],
+    )
     t.add_row("min clearance", *[_fmt(rows[n]["deterministic"]["min_clearance"]) for n in columns])
-    t.add_row("R (R_time, R_dist)", *[
-        f"{rows[n]['deterministic']['R']:.2f} ({rows[n]['deterministic']['R_time']:.2f}, {rows[n]['deterministic']['R_dist']:.2f})"
-        for n in columns
-    ])
+    t.add_row(
+        "R (R_time, R_dist)",
+        *[
+            f"{rows[n]['deterministic']['R']:.2f} ({rows[n]['deterministic']['R_time']:.2f}, {rows[n]['deterministic']['R_dist']:.2f})"
+            for n in columns
+        ],
+    )
     t.add_section()
     t.add_row("[bold]stochastic policy", *[""] * len(columns))
     for k in ("R", "R_time", "R_dist", "min_clearance"):
-        t.add_row(f"{k} mean ± sd", *[f"{rows[n]['stochastic'][k]['mean']:.3f} ± {rows[n]['stochastic'][k]['sd']:.3f}" for n in columns])
+        t.add_row(
+            f"{k} mean ± sd",
+            *[f"{rows[n]['stochastic'][k]['mean']:.3f} ± {rows[n]['stochastic'][k]['sd']:.3f}" for n in columns],
+        )
     t.add_row("collision rate", *[f"{rows[n]['stochastic']['collision_rate']:.3f}" for n in columns])
     t.add_row("arrival rate", *[f"{rows[n]['stochastic']['arrival_rate']:.3f}" for n in columns])
     t.add_row("mean arrival time", *[_fmt(rows[n]["stochastic"]["mean_arrival_time"]) for n in columns])

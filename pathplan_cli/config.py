@@ -260,7 +260,9 @@ def _messages(model: type[BaseModel], err: ValidationError) -> list[str]:
         elif e["type"] == "missing":
             msgs.append(f"`{where}`: required field is missing")
         elif e["type"] == "union_tag_invalid":
-            msgs.append(f"`{where}.type`: expected one of 'rectangle', 'circle', 'polygon', got {e['input'].get('type')!r}")
+            msgs.append(
+                f"`{where}.type`: expected one of 'rectangle', 'circle', 'polygon', got {e['input'].get('type')!r}"
+            )
         elif e["type"] == "union_tag_not_found":
             msgs.append(f"`{where}`: needs a `type` (rectangle, circle or polygon)")
         else:
@@ -276,7 +278,9 @@ def parse(model: type[BaseModel], data: Any, source: str) -> Any:
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise PathplanError(f"{source}: expected a mapping of keys to values at the top level, got {type(data).__name__}")
+        raise PathplanError(
+            f"{source}: expected a mapping of keys to values at the top level, got {type(data).__name__}"
+        )
     try:
         obj = model.model_validate(data)
     except ValidationError as err:

@@ -38,7 +38,9 @@ def stochastic(
     )
     runner: ChunkRunner = runner_factory(scene, frozen) if runner_factory else reference_chunk
     state = LearnerState(b=np.asarray(weights, float).copy(), rng=np.random.default_rng(seed))
-    cols: dict[str, list[np.ndarray]] = {k: [] for k in ("R", "R_time", "R_dist", "collided", "arrived", "steps", "dmin")}
+    cols: dict[str, list[np.ndarray]] = {
+        k: [] for k in ("R", "R_time", "R_dist", "collided", "arrived", "steps", "dmin")
+    }
 
     def collect(batch: EpisodeBatch, _state: LearnerState) -> None:
         n = batch.n
@@ -56,7 +58,10 @@ def stochastic(
     out = {"episodes": int(len(a["R"])), "seed": seed, "weights": [float(w) for w in weights]}
     for k in ("R", "R_time", "R_dist"):
         out[k] = {"mean": float(a[k].mean()), "sd": float(a[k].std(ddof=1)) if len(a[k]) > 1 else 0.0}
-    out["min_clearance"] = {"mean": float(a["dmin"].mean()), "sd": float(a["dmin"].std(ddof=1)) if len(a["dmin"]) > 1 else 0.0}
+    out["min_clearance"] = {
+        "mean": float(a["dmin"].mean()),
+        "sd": float(a["dmin"].std(ddof=1)) if len(a["dmin"]) > 1 else 0.0,
+    }
     out["collision_rate"] = float(a["collided"].mean())
     out["arrival_rate"] = float(arrived.mean())
     out["mean_arrival_time"] = float(a["steps"][arrived].mean()) if arrived.any() else None

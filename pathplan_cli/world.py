@@ -117,9 +117,13 @@ def segments_intersect(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.nd
     proper = (d1 * d2 < 0) & (d3 * d4 < 0)
 
     def on(o, a, p, d):  # p collinear with o->a and within its bounding box
-        return (d == 0) & (np.minimum(o[..., 0], a[..., 0]) <= p[..., 0]) & (p[..., 0] <= np.maximum(o[..., 0], a[..., 0])) & (
-            np.minimum(o[..., 1], a[..., 1]) <= p[..., 1]
-        ) & (p[..., 1] <= np.maximum(o[..., 1], a[..., 1]))
+        return (
+            (d == 0)
+            & (np.minimum(o[..., 0], a[..., 0]) <= p[..., 0])
+            & (p[..., 0] <= np.maximum(o[..., 0], a[..., 0]))
+            & (np.minimum(o[..., 1], a[..., 1]) <= p[..., 1])
+            & (p[..., 1] <= np.maximum(o[..., 1], a[..., 1]))
+        )
 
     return proper | on(q1, q2, p1, d1) | on(q1, q2, p2, d2) | on(p1, p2, q1, d3) | on(p1, p2, q2, d4)
 

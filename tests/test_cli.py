@@ -22,7 +22,18 @@ def plan_json(*args):
 
 def test_plan_json_has_the_documented_fields():
     doc = plan_json("--deterministic")
-    for key in ("trajectory", "velocities", "arrived", "arrival_time", "collision_steps", "min_clearance", "R", "R_time", "R_dist", "weights"):
+    for key in (
+        "trajectory",
+        "velocities",
+        "arrived",
+        "arrival_time",
+        "collision_steps",
+        "min_clearance",
+        "R",
+        "R_time",
+        "R_dist",
+        "weights",
+    ):
         assert key in doc
     assert len(doc["trajectory"]) == len(doc["velocities"]) + 1
     assert doc["arrived"] == (doc["arrival_time"] is not None)
@@ -75,7 +86,10 @@ BAD_WORLDS = {
         "arena: {width: 10, height: 10}\nstart: [3, 3]\ngoal: [8, 8]\nobstacles:\n  - {type: rectangle, min: [2, 2], max: [4, 4]}\n",
         "start",
     ),
-    "unknown key": ("arena: {width: 10, height: 10}\nstart: [1, 1]\ngoal: [5, 5]\nmax_step: 10\n", "did you mean `max_steps`"),
+    "unknown key": (
+        "arena: {width: 10, height: 10}\nstart: [1, 1]\ngoal: [5, 5]\nmax_step: 10\n",
+        "did you mean `max_steps`",
+    ),
     "not yaml": ("arena: [unclosed\n  - : :\n", "not valid YAML"),
 }
 
