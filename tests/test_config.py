@@ -8,8 +8,8 @@ import re
 
 import pytest
 import yaml
-
 from conftest import EXPERIMENTS, WORLDS, world_data
+
 from pathplan_cli import config
 from pathplan_cli.config import Circle, Experiment, Polygon, Rectangle, World
 from pathplan_cli.errors import PathplanError
@@ -132,7 +132,12 @@ BAD_EXPERIMENTS = [
     ("wrong type", {"objective": {"weights": [1, "x", 1]}}, "objective.weights[1]", "number"),
     ("negative temperature", {"policy": {"temperature": -1}}, "policy.temperature", "greater than 0"),
     ("zero L", {"objective": {"L": 0}}, "objective.L", "greater than 0"),
-    ("unordered trapezoid", {"reward": {"time": {"alpha": 5, "beta": 0, "gamma": 20, "delta": 50}}}, "reward.time", "alpha"),
+    (
+        "unordered trapezoid",
+        {"reward": {"time": {"alpha": 5, "beta": 0, "gamma": 20, "delta": 50}}},
+        "reward.time",
+        "alpha",
+    ),
     ("zero episodes", {"learning": {"episodes": 0}}, "learning.episodes", "greater than 0"),
     ("negative c1", {"reward": {"c1": -0.5}}, "reward.c1", "greater than or equal to 0"),
 ]

@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import make_world
+
 from pathplan_cli import config
 from pathplan_cli.config import Experiment, Reward
 from pathplan_cli.episode import rollout

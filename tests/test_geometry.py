@@ -12,7 +12,6 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import make_geometry
 
 RECT = {"type": "rectangle", "min": [40, 40], "max": [60, 60]}
@@ -161,7 +160,10 @@ def test_dist_polygon_either_winding_and_concave():
     for p, expected in [((50, 45), 0.0), ((50, 30), 10.0), ((37, 36), 5.0)]:
         assert dist1(make_geometry([cw]), p) == pytest.approx(expected, abs=1e-12)
     # a U opening to the left: its mouth is free space, its arms are not
-    u = {"type": "polygon", "vertices": [[40, 40], [60, 40], [60, 60], [40, 60], [40, 55], [55, 55], [55, 45], [40, 45]]}
+    u = {
+        "type": "polygon",
+        "vertices": [[40, 40], [60, 40], [60, 60], [40, 60], [40, 55], [55, 55], [55, 45], [40, 45]],
+    }
     geo = make_geometry([u])
     assert dist1(geo, (45, 50)) == pytest.approx(5.0)  # inside the cup, 5 from both arms
     assert dist1(geo, (57, 50)) == 0.0  # in the bottom of the U
@@ -195,10 +197,10 @@ def test_robot_radius_subtracts_from_clearance():
     ]:
         point_d = dist1(make_geometry([ob]), p)
         seg_d = seg1(make_geometry([ob]), *seg)
+        assert seg_d == pytest.approx(d)
         geo = make_geometry([ob], robot_radius=2)
         assert dist1(geo, p) == pytest.approx(point_d - 2)
-        assert seg1(geo, *seg) == pytest.approx(seg_d - 2)
-    assert seg_d == pytest.approx(d)
+        assert seg1(geo, *seg) == pytest.approx(d - 2)
     # clearance never goes negative: a robot bigger than the gap just touches
     geo = make_geometry([RECT], robot_radius=7)
     assert dist1(geo, (50, 65)) == 0.0

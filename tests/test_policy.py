@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import make_world
+
 from pathplan_cli.config import Experiment
 from pathplan_cli.objective import Scene, energy
 from pathplan_cli.policy import argmin, boltzmann, boltzmann_weights, eligibility, sample

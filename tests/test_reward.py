@@ -50,9 +50,7 @@ def test_dist_achievement(x, expected):
 
 def test_general_trapezoid_is_continuous_at_break_points():
     a = Achievement(alpha=2, beta=6, gamma=10, delta=18)
-    assert [achievement(x, a) for x in (1, 2, 4, 6, 8, 10, 14, 18, 20)] == pytest.approx(
-        [0, 0, 5, 10, 10, 10, 5, 0, 0]
-    )
+    assert [achievement(x, a) for x in (1, 2, 4, 6, 8, 10, 14, 18, 20)] == pytest.approx([0, 0, 5, 10, 10, 10, 5, 0, 0])
     eps = 1e-9
     for x in (2, 6, 10, 18):
         assert achievement(x - eps, a) == pytest.approx(achievement(x + eps, a), abs=1e-7)
