@@ -1,0 +1,77 @@
+"""Throughput of the compiled learning loop (:mod:`pathplan_cli.kernels`).
+
+:func:`bench_learn` warms the kernel up (compile or cache load excluded), then
+times ``repeats`` chunks of ``episodes`` learning episodes, each from the
+experiment's initial state, and reports the best repeat (least disturbed by
+other load) and the median. No printing: the CLI and ``benchmarks/`` format it.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from pathplan_cli.config import Experiment, World
+from pathplan_cli.kernels import make_runner
+from pathplan_cli.learn import LearnerState
+from pathplan_cli.objective import Scene
+from pathplan_cli.records import EpisodeBatch
+
+
+def bench_learn(world: World, experiment: Experiment, episodes: int, repeats: int) -> dict:
+    """Time the compiled chunk runner on ``episodes`` episodes, ``repeats`` times.
+
+    Returns a JSON-ready dict: ``episodes_per_s``, ``us_per_step``,
+    ``ns_per_candidate_step`` (best repeat), ``median_episodes_per_s``,
+    ``mean_steps`` per episode, ``K`` candidates, ``projected_s_1e6`` (seconds
+    for 10^6 episodes at the best rate), ``table_cells``, ``compile_s`` (first
+    call, including a cache load), ``episodes``, ``repeats``, ``load_avg``
+    (1-minute load average at the start, ``None`` where unavailable).
+    """
+    if episodes <= 0 or repeats <= 0:
+        raise ValueError("episodes and repeats must be positive")
+    scene = Scene.build(world, experiment)
+    K = len(scene.candidates)
+    t0 = time.perf_counter()
+    runner = make_runner(scene, experiment)
+    tabulate_s = time.perf_counter() - t0
+    out = EpisodeBatch.empty(episodes, scene.max_steps)
+
+    t0 = time.perf_counter()
+    warm = LearnerState.start(experiment)
+    runner(scene, experiment, warm, warm.rng.random((1, scene.max_steps)), EpisodeBatch.empty(1, scene.max_steps))
+    compile_s = time.perf_counter() - t0
+
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = None
+    times, steps = [], []
+    for _ in range(repeats):
+        state = LearnerState.start(experiment)
+        uniforms = state.rng.random((episodes, scene.max_steps))
+        t0 = time.perf_counter()
+        runner(scene, experiment, state, uniforms, out)
+        times.append(time.perf_counter() - t0)
+        steps.append(int(out.steps[: out.n].sum()))
+    best = int(np.argmin(times))
+    dt, n_steps = times[best], max(steps[best], 1)
+    return {
+        "world": world.name,
+        "experiment": experiment.name,
+        "episodes": episodes,
+        "repeats": repeats,
+        "K": K,
+        "mean_steps": n_steps / episodes,
+        "episodes_per_s": episodes / dt,
+        "median_episodes_per_s": episodes / float(np.median(times)),
+        "us_per_step": dt / n_steps * 1e6,
+        "ns_per_candidate_step": dt / (n_steps * K) * 1e9,
+        "projected_s_1e6": dt / episodes * 1e6,
+        "table_cells": runner.table_cells,
+        "tabulate_s": tabulate_s,
+        "compile_s": compile_s,
+        "load_avg": load,
+    }
