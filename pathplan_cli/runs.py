@@ -71,11 +71,10 @@ def load_checkpoint(run_dir: Path) -> LearnerState:
         raise PathplanError(f"{path}: unreadable checkpoint ({err})") from None
 
 
-def save_weights(run_dir: Path, initial: list[float], state: LearnerState) -> None:
-    write_atomic(
-        run_dir / "weights.json",
-        json.dumps({"initial": list(initial), "final": state.b.tolist(), "episodes": state.episode}, indent=2),
-    )
+def save_weights(run_dir: Path, initial: list[float], state: LearnerState, wall_seconds: float) -> None:
+    """``weights.json``: initial and final weights, episodes and learning wall time so far [s]."""
+    doc = {"initial": list(initial), "final": state.b.tolist(), "episodes": state.episode, "wall_seconds": wall_seconds}
+    write_atomic(run_dir / "weights.json", json.dumps(doc, indent=2))
 
 
 def load_weights(run_dir: Path) -> dict:

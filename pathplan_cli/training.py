@@ -120,12 +120,17 @@ def train(
         runs.save_inputs(run_dir, world, exp)
     resuming = (run_dir / "checkpoint.json").exists()
     state = runs.load_checkpoint(run_dir) if resuming else LearnerState.start(exp)
-    initial = list(runs.load_weights(run_dir)["initial"]) if resuming else list(exp.objective.weights)
+    before = runs.load_weights(run_dir) if resuming else {}
+    initial = list(before.get("initial", exp.objective.weights))
+    wall_before = float(before.get("wall_seconds") or 0.0)
     total = exp.learning.episodes
     if total % exp.learning.batch:
         raise PathplanError(f"episodes ({total:,}) must be a multiple of batch ({exp.learning.batch})")
     if state.episode > total:
         raise PathplanError(f"{run_dir}: the run already has {state.episode:,} episodes, more than {total:,}")
+
+    if state.episode == total and resuming:  # finished already: nothing to add to its log
+        return RunSummary(run_dir, state.episode, total, 0, 0.0, initial, state.b.tolist(), None, float("nan"), 0)
 
     scene = Scene.build(world, exp)
     runner = make_runner(scene, exp)
@@ -164,7 +169,7 @@ def train(
         finally:
             log.flush()
             runs.save_checkpoint(run_dir, state)
-            runs.save_weights(run_dir, initial, state)
+            runs.save_weights(run_dir, initial, state, wall_before + time.perf_counter() - t0)
 
     return RunSummary(
         run_dir=run_dir,
