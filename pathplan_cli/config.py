@@ -20,9 +20,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from pathplan_cli.errors import PathplanError
 
 Point = tuple[float, float]
-NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-Finite = Annotated[float, Field(allow_inf_nan=False)]
+# strict: YAML's `true` is not a number, "3" is not a number; an int is a fine float.
+NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False, strict=True)]
+Pos = Annotated[float, Field(gt=0, allow_inf_nan=False, strict=True)]
+Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
 
 
 class _Strict(BaseModel):
@@ -123,7 +124,7 @@ class World(_Strict):
     robot_radius: NonNeg = 0.0
     """0: a point robot, as in the paper. Clearances are measured from the disc's edge."""
     candidates: CandidateSet = CandidateSet()
-    max_steps: Annotated[int, Field(gt=0, le=100_000)] = 100
+    max_steps: Annotated[int, Field(gt=0, le=100_000, strict=True)] = 100
     """Episode length limit; a timeout scores ``R_time = 0`` *(choice)*."""
 
     @model_validator(mode="after")
@@ -183,13 +184,13 @@ class Learning(_Strict):
 
     epsilon: NonNeg = 1e-5
     """Learning rate."""
-    episodes: Annotated[int, Field(gt=0)] = 1_000_000
-    seed: Annotated[int, Field(ge=0)] = 0
-    batch: Annotated[int, Field(gt=0)] = 1
+    episodes: Annotated[int, Field(gt=0, strict=True)] = 1_000_000
+    seed: Annotated[int, Field(ge=0, strict=True)] = 0
+    batch: Annotated[int, Field(gt=0, strict=True)] = 1
     """Episodes per update at frozen b. 1 is the paper's online rule; >1 is a variant."""
-    clip_weights: bool = False
+    clip_weights: Annotated[bool, Field(strict=True)] = False
     """Variant (not in the paper): clip every b_k at 0 after each update."""
-    baseline: Annotated[int, Field(ge=0)] = 0
+    baseline: Annotated[int, Field(ge=0, strict=True)] = 0
     """Variant (not in the paper): 0 = off; N = subtract an exponential running
     mean of R with time constant N episodes (variance reduction)."""
 
@@ -269,7 +270,7 @@ def _messages(model: type[BaseModel], err: ValidationError) -> list[str]:
             text = e["msg"].removeprefix("Value error, ")
             got = e.get("input")
             got_s = "" if isinstance(got, dict) else f", got {got!r}"
-            msgs.append(f"`{where}`: {text}{got_s}")
+            msgs.append(f"{text}{got_s}" if not loc else f"`{where}`: {text}{got_s}")
     return msgs
 
 
@@ -382,7 +383,13 @@ def with_overrides(exp: Experiment, **changes: Any) -> Experiment:
     for key, value in changes.items():
         if value is not None:
             data[where[key]][key] = value
-    return parse(Experiment, data, "command-line options")
+    try:
+        return parse(Experiment, data, "command-line options")
+    except PathplanError as err:
+        text = str(err).replace("invalid experiment file", "invalid value")
+        for key, section in where.items():
+            text = text.replace(f"`{section}.{key}", f"`--{key}")
+        raise PathplanError(text) from None
 
 
 def parse_weights(text: str) -> tuple[float, float, float]:

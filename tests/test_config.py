@@ -281,19 +281,29 @@ def test_with_overrides_applies_values():
 @pytest.mark.parametrize(
     "changes, field",
     [
-        ({"temperature": -1}, "policy.temperature"),
-        ({"temperature": 0}, "policy.temperature"),
-        ({"temperature": "hot"}, "policy.temperature"),
-        ({"seed": -1}, "learning.seed"),
-        ({"weights": (1.0, 2.0)}, "objective.weights"),
-        ({"weights": (1.0, math.nan, 2.0)}, "objective.weights[1]"),
-        ({"episodes": 0}, "learning.episodes"),
+        ({"temperature": -1}, "--temperature"),
+        ({"temperature": 0}, "--temperature"),
+        ({"temperature": "hot"}, "--temperature"),
+        ({"seed": -1}, "--seed"),
+        ({"weights": (1.0, 2.0)}, "--weights"),
+        ({"weights": (1.0, math.nan, 2.0)}, "--weights[1]"),
+        ({"episodes": 0}, "--episodes"),
     ],
 )
 def test_with_overrides_rejects_bad_values(changes, field):
+    """A bad flag is reported under the flag's name, not the YAML path it overrides."""
     with pytest.raises(PathplanError) as info:
         config.with_overrides(Experiment(), **changes)
     assert f"`{field}" in str(info.value)
+    assert "command-line options" in str(info.value)
+
+
+@pytest.mark.parametrize("doc", [{"max_steps": True}, {"goal_radius": "3"}, {"arena": {"width": True, "height": 10}}])
+def test_booleans_and_strings_are_not_numbers(doc):
+    base = {"arena": {"width": 10, "height": 10}, "start": [1, 1], "goal": [5, 5]}
+    merged = {**base, **doc}
+    with pytest.raises(PathplanError, match="x.yaml"):
+        config.parse(World, merged, "x.yaml")
 
 
 def test_parse_weights():
