@@ -1,0 +1,815 @@
+"""Episode records <-> MCAP: the run log (docs/LOG_SCHEMA.md).
+
+A learning run writes ``log-NNNN.mcap`` files into its run directory; a resumed
+run adds the next file. Each file is self-contained and opens in Foxglove:
+
+* ``/config``   JSON (``pathplan.Config``): the resolved world and experiment, once;
+* ``/world``    ``foxglove.SceneUpdate``: walls, obstacles, start and goal, once;
+* ``/episode``  protobuf ``pathplan.Episode``, one per episode (:mod:`pathplan_cli.schema`);
+* ``/path``     ``foxglove.SceneUpdate``: the path of every ``path_every``-th episode;
+* ``/progress`` JSON (``pathplan.Progress``): episodes done and wall time, at every flush.
+
+``log_time`` of episode ``k`` is ``k`` ms, so the timeline is the learning curve.
+The world and experiment are also in the file's ``pathplan`` metadata record,
+written before any chunk, so a log killed before its first flush still names them.
+
+Writing (:class:`RunLog`) happens on a writer thread fed by a bounded queue:
+``write(batch)`` copies the batch and returns; the thread encodes, compresses
+(zstd, 1 MiB chunks) and flushes every ``flush_every`` episodes, so a run that is
+interrupted (Ctrl-C, SIGTERM, SIGKILL) leaves a log readable up to its last
+flushed chunk. Reading (:func:`read_log`) scans each file with the streaming
+reader (faster than the indexed reader on per-episode messages and flat in
+memory, shared/MCAP-NOTES.md), stops cleanly at a truncation, uses the
+file's index (summary) to check counts and to fetch single episodes, and
+reports what it recovered in ``LogData.notes``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import queue
+import re
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from foxglove_schemas_protobuf.Color_pb2 import Color
+from foxglove_schemas_protobuf.CubePrimitive_pb2 import CubePrimitive
+from foxglove_schemas_protobuf.CylinderPrimitive_pb2 import CylinderPrimitive
+from foxglove_schemas_protobuf.KeyValuePair_pb2 import KeyValuePair
+from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
+from foxglove_schemas_protobuf.Point3_pb2 import Point3
+from foxglove_schemas_protobuf.Pose_pb2 import Pose
+from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
+from foxglove_schemas_protobuf.TextPrimitive_pb2 import TextPrimitive
+from foxglove_schemas_protobuf.TriangleListPrimitive_pb2 import TriangleListPrimitive
+from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+from mcap.reader import McapReader, make_reader
+from mcap.records import Channel, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+from mcap_protobuf.schema import build_file_descriptor_set
+
+from pathplan_cli import __version__, schema
+from pathplan_cli.config import Circle, Experiment, Polygon, Rectangle, World, parse
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.records import EpisodeBatch
+
+FORMAT = "pathplan-log/1"
+FILE_GLOB = "log-*.mcap"
+_FILE_RE = re.compile(r"^log-(\d+)\.mcap$")
+NS_PER_EPISODE = 1_000_000
+"""``log_time`` [ns] of episode ``k`` is ``k * NS_PER_EPISODE`` (1 ms per episode)."""
+FRAME = "world"
+"""``frame_id`` of every SceneUpdate entity."""
+
+TOPIC_CONFIG, TOPIC_WORLD, TOPIC_EPISODE, TOPIC_PATH, TOPIC_PROGRESS = (
+    "/config", "/world", "/episode", "/path", "/progress",
+)
+
+
+def log_time(k: int) -> int:
+    """``log_time`` [ns] of episode ``k``."""
+    return int(k) * NS_PER_EPISODE
+
+
+def log_files(run_dir: str | Path) -> list[Path]:
+    """The run's log files, in the order they were written (file sequence number)."""
+    d = Path(run_dir)
+    if d.is_file():
+        return [d]
+    if not d.is_dir():
+        raise PathplanError(f"{d}: no such run directory")
+    files = [(int(m.group(1)), p) for p in d.iterdir() if (m := _FILE_RE.match(p.name)) and p.is_file()]
+    return [p for _, p in sorted(files)]
+
+
+# ===================================================================== Foxglove scenes
+def _color(r: float, g: float, b: float, a: float = 1.0) -> Color:
+    return Color(r=r, g=g, b=b, a=a)
+
+
+def _pose(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> Pose:
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = x, y, z
+    pose.orientation.w = 1.0
+    return pose
+
+
+def _pt(x: float, y: float, z: float = 0.0) -> Point3:
+    return Point3(x=float(x), y=float(y), z=z)
+
+
+def triangulate(vertices: list[tuple[float, float]]) -> list[tuple[int, int, int]]:
+    """Ear-clipping triangulation of a simple polygon -> vertex index triples."""
+    v = [(float(x), float(y)) for x, y in vertices]
+    n = len(v)
+    area = sum(v[i][0] * v[(i + 1) % n][1] - v[(i + 1) % n][0] * v[i][1] for i in range(n))
+    idx = list(range(n)) if area > 0 else list(range(n))[::-1]  # counter-clockwise
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    def inside(p, a, b, c):
+        return cross(a, b, p) >= 0 and cross(b, c, p) >= 0 and cross(c, a, p) >= 0
+
+    tris = []
+    guard = 0
+    while len(idx) > 3 and guard < 10 * n * n:
+        guard += 1
+        m = len(idx)
+        for j in range(m):
+            i0, i1, i2 = idx[j - 1], idx[j], idx[(j + 1) % m]
+            a, b, c = v[i0], v[i1], v[i2]
+            if cross(a, b, c) <= 0:
+                continue  # reflex or degenerate corner
+            if any(inside(v[k], a, b, c) for k in idx if k not in (i0, i1, i2)):
+                continue
+            tris.append((i0, i1, i2))
+            del idx[j]
+            break
+        else:
+            break  # numerically stuck: fan the rest
+    for j in range(1, len(idx) - 1):
+        tris.append((idx[0], idx[j], idx[j + 1]))
+    return tris
+
+
+OBSTACLE_COLOR = (0.45, 0.45, 0.5, 1.0)
+
+
+def world_scene(world: World, timestamp_ns: int = 0) -> SceneUpdate:
+    """``/world``: walls (a line loop), obstacles (cubes, cylinders, triangle lists), start and goal."""
+    up = SceneUpdate()
+
+    def entity(eid: str) -> SceneEntity:
+        e = up.entities.add(id=eid, frame_id=FRAME)
+        e.timestamp.FromNanoseconds(timestamp_ns)
+        return e
+
+    W, H = float(world.arena.width), float(world.arena.height)
+    walls = entity("walls")
+    walls.lines.add(
+        type=LinePrimitive.LINE_LOOP, pose=_pose(), thickness=3, scale_invariant=True,
+        points=[_pt(0, 0), _pt(W, 0), _pt(W, H), _pt(0, H)], color=_color(0.1, 0.1, 0.1),
+    )
+    for j, ob in enumerate(world.obstacles):
+        e = entity(f"obstacle/{j}")
+        e.metadata.append(KeyValuePair(key="type", value=ob.type))
+        if isinstance(ob, Rectangle):
+            (x0, y0), (x1, y1) = ob.min, ob.max
+            e.cubes.add(pose=_pose((x0 + x1) / 2, (y0 + y1) / 2, 1.0), size=Vector3(x=x1 - x0, y=y1 - y0, z=2.0),
+                        color=_color(*OBSTACLE_COLOR))
+        elif isinstance(ob, Circle):
+            d = 2 * float(ob.radius)
+            e.cylinders.add(pose=_pose(*ob.center, 1.0), size=Vector3(x=d, y=d, z=2.0), bottom_scale=1, top_scale=1,
+                            color=_color(*OBSTACLE_COLOR))
+        elif isinstance(ob, Polygon):
+            tri = e.triangles.add(pose=_pose(0, 0, 0.01), color=_color(*OBSTACLE_COLOR))
+            for t in triangulate(ob.vertices):
+                tri.points.extend(_pt(*ob.vertices[k]) for k in t)
+            e.lines.add(type=LinePrimitive.LINE_LOOP, pose=_pose(), thickness=2, scale_invariant=True,
+                        points=[_pt(*p, 0.02) for p in ob.vertices], color=_color(0.2, 0.2, 0.25))
+    for name, p, col in (("start", world.start, (0.1, 0.7, 0.2)), ("goal", world.goal, (0.85, 0.15, 0.1))):
+        e = entity(name)
+        e.spheres.add(pose=_pose(*p, 0.5), size=Vector3(x=3, y=3, z=3), color=_color(*col))
+        e.texts.add(pose=_pose(p[0], p[1], 4.0), billboard=True, font_size=14, scale_invariant=True,
+                    color=_color(*col), text=name)
+        if name == "goal" and world.goal_radius > 0:
+            d = 2 * float(world.goal_radius)
+            e.cylinders.add(pose=_pose(*p, 0.05), size=Vector3(x=d, y=d, z=0.1), bottom_scale=1, top_scale=1,
+                            color=_color(*col, 0.3))
+    return up
+
+
+def path_scene(
+    positions: np.ndarray, collision_steps: list[int], timestamp_ns: int, info: dict[str, Any]
+) -> SceneUpdate:
+    """``/path``: one entity ``path`` (replaced each time): the line ``r_0 .. r_N`` and a
+    red sphere at ``r_t`` for every collision at time ``t``. ``positions``: (N+1, 2)."""
+    up = SceneUpdate()
+    e = up.entities.add(id="path", frame_id=FRAME)
+    e.timestamp.FromNanoseconds(timestamp_ns)
+    for k, v in info.items():
+        e.metadata.append(KeyValuePair(key=k, value=str(v)))
+    e.lines.add(type=LinePrimitive.LINE_STRIP, pose=_pose(), thickness=2, scale_invariant=True,
+                points=[_pt(x, y, 0.3) for x, y in positions.tolist()], color=_color(0.1, 0.3, 0.9))
+    for t in collision_steps:
+        x, y = positions[t]
+        e.spheres.add(pose=_pose(float(x), float(y), 0.5), size=Vector3(x=2.5, y=2.5, z=2.5), color=_color(0.9, 0.0, 0.0))
+    return up
+
+
+# ============================================================================ writing
+def _config_json(world: World, experiment: Experiment, first_episode: int | None) -> dict[str, Any]:
+    return {
+        "format": FORMAT,
+        "pathplan_version": __version__,
+        "world": world.model_dump(mode="json"),
+        "experiment": experiment.model_dump(mode="json"),
+        "first_episode": first_episode,
+        "wall_time": time.time(),
+    }
+
+
+class _LogFile:
+    """One MCAP file of the run (used by the writer thread only)."""
+
+    def __init__(self, path: Path, world: World, experiment: Experiment, chunk_size: int, compression: CompressionType):
+        self.path = path
+        self.world, self.experiment = world, experiment
+        self.stream = open(path, "xb")  # never overwrite a log
+        w = self.w = Writer(self.stream, chunk_size=chunk_size, compression=compression)
+        w.start(profile="", library=f"pathplan {__version__}")
+        scene_fds = build_file_descriptor_set(SceneUpdate).SerializeToString()
+        ids = {
+            "episode": w.register_schema(schema.EPISODE, "protobuf", schema.file_descriptor_set()),
+            "scene": w.register_schema("foxglove.SceneUpdate", "protobuf", scene_fds),
+            "config": w.register_schema(schema.CONFIG, "jsonschema", schema.CONFIG_SCHEMA),
+            "progress": w.register_schema(schema.PROGRESS, "jsonschema", schema.PROGRESS_SCHEMA),
+        }
+        self.ch_config = w.register_channel(TOPIC_CONFIG, "json", ids["config"])
+        self.ch_world = w.register_channel(TOPIC_WORLD, "protobuf", ids["scene"])
+        self.ch_episode = w.register_channel(TOPIC_EPISODE, "protobuf", ids["episode"])
+        self.ch_path = w.register_channel(TOPIC_PATH, "protobuf", ids["scene"])
+        self.ch_progress = w.register_channel(TOPIC_PROGRESS, "json", ids["progress"])
+        w.add_metadata(
+            "pathplan",
+            {
+                "format": FORMAT,
+                "pathplan_version": __version__,
+                "world": json.dumps(world.model_dump(mode="json")),
+                "experiment": json.dumps(experiment.model_dump(mode="json")),
+            },
+        )
+        self.stream.flush()
+        self.episodes = 0
+        self.started = False
+
+    def begin(self, first_episode: int) -> None:
+        """The once-per-file messages, stamped at the file's first episode."""
+        t = log_time(first_episode)
+        cfg = json.dumps(_config_json(self.world, self.experiment, first_episode)).encode()
+        self.w.add_message(self.ch_config, t, cfg, t)
+        self.w.add_message(self.ch_world, t, world_scene(self.world, t).SerializeToString(), t)
+        self.started = True
+
+    def progress(self, episodes: int, b: list[float]) -> None:
+        t = log_time(max(episodes - 1, 0))
+        msg = json.dumps({"episodes": episodes, "wall_time": time.time(), "b": b}).encode()
+        self.w.add_message(self.ch_progress, t, msg, t)
+
+    def finish(self) -> None:
+        try:
+            if not self.started:
+                self.begin(0)
+            self.w.finish()
+        finally:
+            self.stream.close()
+
+
+class RunLog:
+    """The MCAP sink of one learning run: ``write(batch)`` after every chunk, then ``close()``.
+
+    run_dir: the run directory (created if missing); world, experiment: the
+    resolved objects, written into every file. path_every: a ``/path`` scene
+    for every episode whose index is a multiple of it (0: none) and for the
+    last one. episodes_per_file: start a new file after that many episodes
+    (None: one file per session). flush_every: close the chunk and flush the
+    file at least every that many episodes [episodes]. append: continue a run
+    whose directory already holds a log (a resume): the next file number is
+    used; without it an existing log is an error. queue_size: batches waiting
+    for the writer thread before ``write`` blocks (memory bound).
+
+    Usable as a context manager, and as ``learn.run(..., on_chunk=log.on_chunk)``.
+    Not thread-safe: one producer.
+    """
+
+    def __init__(
+        self,
+        run_dir: str | Path,
+        world: World,
+        experiment: Experiment,
+        *,
+        path_every: int = 1000,
+        episodes_per_file: int | None = None,
+        flush_every: int = 1000,
+        append: bool = False,
+        queue_size: int = 4,
+        chunk_size: int = 1 << 20,
+        compression: str = "zstd",
+    ):
+        if path_every < 0 or flush_every < 1 or (episodes_per_file is not None and episodes_per_file < 1):
+            raise PathplanError("RunLog: path_every >= 0, flush_every >= 1 and episodes_per_file >= 1 (or None) expected")
+        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}.get(compression)
+        if comp is None:
+            raise PathplanError(f"RunLog: compression must be zstd, lz4 or none, got {compression!r}")
+        self.run_dir = Path(run_dir)
+        try:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise PathplanError(f"{self.run_dir}: cannot create the run directory ({err.strerror})") from None
+        existing = log_files(self.run_dir)
+        if existing and not append:
+            raise PathplanError(f"{self.run_dir}: already holds a log ({existing[-1].name}); resume to append to it")
+        self._seq = (int(_FILE_RE.match(existing[-1].name).group(1)) + 1) if existing else 0
+        self.world, self.experiment = world, experiment
+        self.path_every, self.episodes_per_file, self.flush_every = path_every, episodes_per_file, flush_every
+        self._chunk_size, self._compression = chunk_size, comp
+        self.files: list[Path] = []
+        self._file = self._open()  # in the caller's thread: a bad directory fails here, not later
+        self._queue: queue.Queue[EpisodeBatch | None] = queue.Queue(maxsize=max(1, queue_size))
+        self._error: BaseException | None = None
+        self._closed = False
+        self.episodes_written = 0
+        self._since_flush = 0
+        self._last: tuple[int, np.ndarray, list[int], dict] | None = None  # last episode, for its /path
+        self._last_path = -1
+        self._last_b: list[float] = list(experiment.objective.weights)
+        self._thread = threading.Thread(target=self._run, name="pathplan-log-writer", daemon=True)
+        self._thread.start()
+
+    # ---------------------------------------------------------------- producer side
+    def write(self, batch: EpisodeBatch) -> None:
+        """Queue the ``batch.n`` filled rows (copied: the caller may reuse the buffer)."""
+        self._check()
+        if self._closed:
+            raise PathplanError("RunLog: write() after close()")
+        if batch.n:
+            self._queue.put(batch.copy())
+
+    def on_chunk(self, batch: EpisodeBatch, state: Any = None) -> None:
+        """``learn.run``'s ``on_chunk`` callback."""
+        self.write(batch)
+
+    def close(self) -> None:
+        """Drain the queue, write the last path and the index, close the file. Idempotent."""
+        if self._closed:
+            self._check()
+            return
+        self._closed = True
+        self._queue.put(None)
+        self._thread.join()
+        self._check()
+
+    def __enter__(self) -> RunLog:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if exc[0] is None:
+            self.close()
+        else:  # keep the original exception; still leave a complete file if possible
+            try:
+                self.close()
+            except PathplanError:
+                pass
+
+    def _check(self) -> None:
+        if self._error is not None:
+            err = self._error
+            raise PathplanError(f"{self.run_dir}: writing the log failed: {err.__class__.__name__}: {err}") from err
+
+    # ------------------------------------------------------------------ writer side
+    def _open(self) -> _LogFile:
+        path = self.run_dir / f"log-{self._seq:04d}.mcap"
+        self._seq += 1
+        try:
+            f = _LogFile(path, self.world, self.experiment, self._chunk_size, self._compression)
+        except OSError as err:
+            raise PathplanError(f"{path}: cannot create the log file ({err.strerror or err})") from None
+        self.files.append(path)
+        return f
+
+    def _run(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is None:
+                break
+            if self._error is not None:
+                continue  # keep draining so the producer never blocks
+            try:
+                self._write_batch(item)
+            except BaseException as err:  # reported to the producer by write()/close()
+                self._error = err
+        try:
+            if self._error is None:
+                self._finish_file()
+            else:
+                self._file.stream.close()
+        except BaseException as err:
+            self._error = self._error or err
+
+    def _write_batch(self, batch: EpisodeBatch) -> None:
+        msgs = schema.encode_batch(batch)
+        index = batch.index.tolist()
+        f = self._file
+        ch = f.ch_episode
+        add = f.w.add_message
+        every = self.path_every
+        for i, data in enumerate(msgs):
+            k = index[i]
+            if self.episodes_per_file is not None and f.episodes >= self.episodes_per_file:
+                self._finish_file()
+                f = self._file = self._open()
+                ch, add = f.ch_episode, f.w.add_message
+            if not f.started:
+                f.begin(k)
+            t = k * NS_PER_EPISODE
+            add(ch, t, data, t, k & 0xFFFFFFFF)
+            f.episodes += 1
+            if every and k % every == 0:
+                self._write_path(batch, i, t)
+            self._since_flush += 1
+            if self._since_flush >= self.flush_every:
+                self._last_b = batch.b_after[i].tolist()
+                self._flush(k + 1)
+        j = batch.n - 1
+        self.episodes_written += batch.n
+        self._last_b = batch.b_after[j].tolist()
+        self._last = (index[j], batch.positions[j, : batch.steps[j] + 1].copy(), batch.collision_steps(j),
+                      self._path_info(batch, j))
+
+    @staticmethod
+    def _path_info(batch: EpisodeBatch, i: int) -> dict:
+        return {"episode": int(batch.index[i]), "R": round(float(batch.R[i]), 4), "arrived": bool(batch.arrived[i]),
+                "collisions": len(batch.collision_steps(i)), "b": [round(v, 6) for v in batch.b_after[i].tolist()]}
+
+    def _write_path(self, batch: EpisodeBatch, i: int, t: int) -> None:
+        n = int(batch.steps[i])
+        up = path_scene(batch.positions[i, : n + 1], batch.collision_steps(i), t, self._path_info(batch, i))
+        self._file.w.add_message(self._file.ch_path, t, up.SerializeToString(), t)
+        self._last_path = int(batch.index[i])
+
+    def _flush(self, episodes: int) -> None:
+        self._file.progress(episodes, self._last_b)
+        self._file.w.flush()  # closes the chunk and hands it to the OS: survives SIGKILL
+        self._since_flush = 0
+
+    def _finish_file(self) -> None:
+        f = self._file
+        if self._last is not None and f.started:
+            k, pos, cs, info = self._last
+            if self.path_every and self._last_path != k:
+                t = log_time(k)
+                f.w.add_message(f.ch_path, t, path_scene(pos, cs, t, info).SerializeToString(), t)
+                self._last_path = k
+            f.progress(k + 1, self._last_b)
+        f.finish()
+
+
+# ============================================================================ reading
+_SCALARS = np.dtype(
+    [
+        ("index", "<i8"), ("steps", "<i8"), ("arrived", "?"), ("arrival_time", "<i8"), ("n_collisions", "<i8"),
+        ("min_clearance", "<f8"), ("R", "<f8"), ("R_time", "<f8"), ("R_dist", "<f8"),
+        ("b_before", "<f8", (3,)), ("b_after", "<f8", (3,)), ("eligibility", "<f8", (3,)), ("file", "<i4"),
+    ]
+)
+
+
+@dataclass
+class LogData:
+    """A run's log as arrays, one row per episode, sorted by episode index, without duplicates.
+
+    index, steps, arrived, arrival_time (-1 on timeout), n_collisions: (n,) ints/bools;
+    min_clearance [world units], R, R_time, R_dist: (n,) floats; b_before, b_after,
+    eligibility: (n, 3) in the order (goal, smth, clsn). files: the MCAP files read;
+    notes: what the reader had to recover or skip (empty for a clean log);
+    wall_duration: seconds of writing, summed over files (None if unknown).
+    """
+
+    run_dir: Path
+    files: list[Path]
+    world: World
+    experiment: Experiment
+    config: dict[str, Any]
+    index: np.ndarray
+    steps: np.ndarray
+    arrived: np.ndarray
+    arrival_time: np.ndarray
+    n_collisions: np.ndarray
+    min_clearance: np.ndarray
+    R: np.ndarray
+    R_time: np.ndarray
+    R_dist: np.ndarray
+    b_before: np.ndarray
+    b_after: np.ndarray
+    eligibility: np.ndarray
+    notes: list[str] = field(default_factory=list)
+    wall_duration: float | None = None
+    progress: list[dict] = field(default_factory=list)
+    _file_of: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+    _indexed: list[bool] = field(default_factory=list, repr=False)
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    @property
+    def episodes(self) -> int:
+        return len(self.index)
+
+    def episode(self, k: int) -> dict:
+        """Episode ``k`` in full, in the shape of ``EpisodeBatch.episode``; PathplanError if absent."""
+        pos = int(np.searchsorted(self.index, k))
+        if pos >= len(self.index) or self.index[pos] != k:
+            lo, hi = (int(self.index[0]), int(self.index[-1])) if len(self.index) else (0, -1)
+            raise PathplanError(f"{self.run_dir}: episode {k} is not in the log (episodes {lo}..{hi}, {len(self)} logged)")
+        f = self.files[int(self._file_of[pos])]
+        data = _find_episode(f, int(k), self._indexed[int(self._file_of[pos])])
+        if data is None:
+            raise PathplanError(f"{f}: episode {k} could not be read again (file changed since it was scanned?)")
+        return message_to_dict(_parse(data))
+
+
+def _parse(data: bytes):
+    m = schema.EpisodeMessage()
+    m.ParseFromString(data)
+    return m
+
+
+def message_to_dict(m) -> dict:
+    """A ``pathplan.Episode`` message as plain values (``EpisodeBatch.episode``'s shape)."""
+
+    def terms(t) -> list[float]:
+        return [t.goal, t.smth, t.clsn]
+
+    return {
+        "index": int(m.index),
+        "trajectory": [[x, y] for x, y in zip(m.x, m.y)],
+        "velocities": [[x, y] for x, y in zip(m.vx, m.vy)],
+        "arrived": bool(m.arrived),
+        "arrival_time": int(m.arrival_time) if m.arrived else None,
+        "collision_steps": list(m.collision_steps),
+        "min_clearance": m.min_clearance,
+        "R": m.R,
+        "R_time": m.R_time,
+        "R_dist": m.R_dist,
+        "b_before": terms(m.b_before),
+        "b_after": terms(m.b_after),
+        "eligibility": terms(m.eligibility),
+    }
+
+
+def _time_range(start: int, end: int) -> dict[str, int]:
+    """``iter_messages`` keywords for ``[start, end)`` (mcap >= 1.3 renamed them)."""
+    if "ending_before" in inspect.signature(McapReader.iter_messages).parameters:
+        return {"starting_at": start, "ending_before": end}
+    return {"start_time": start, "end_time": end}
+
+
+def _find_episode(path: Path, k: int, indexed: bool) -> bytes | None:
+    """Wire bytes of episode ``k`` from one file: by the chunk index if the file has one."""
+    t = log_time(k)
+    try:
+        if indexed:
+            with open(path, "rb") as fh:
+                for _s, _c, msg in make_reader(fh).iter_messages(topics=[TOPIC_EPISODE], **_time_range(t, t + 1)):
+                    if _parse(msg.data).index == k:
+                        return msg.data
+        for topic, msg in _stream(path, _Scan(path)):
+            if topic == TOPIC_EPISODE and msg.log_time == t and _parse(msg.data).index == k:
+                return msg.data
+    except Exception:  # noqa: BLE001 - a damaged file: report absence, not a traceback
+        return None
+    return None
+
+
+@dataclass
+class _Scan:
+    """What one streaming pass over a file found."""
+
+    path: Path
+    config: dict | None = None
+    metadata: dict | None = None
+    progress: list[dict] = field(default_factory=list)
+    complete: bool = False
+    error: str | None = None
+    bad_messages: int = 0
+
+
+def _stream(path: Path, scan: _Scan):
+    """Yield ``(topic, Message)`` from one file, recording config/progress/metadata in ``scan``;
+    stops at the first damaged or missing byte, recording why."""
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    try:
+        size = path.stat().st_size
+        with open(path, "rb") as fh:
+            reader = StreamReader(fh, validate_crcs=True, record_size_limit=max(size, 1 << 16))
+            for rec in reader.records:
+                if isinstance(rec, Message):
+                    ch = channels.get(rec.channel_id)
+                    if ch is not None:
+                        yield ch.topic, rec
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                elif isinstance(rec, Schema):
+                    schemas[rec.id] = rec
+                elif isinstance(rec, Metadata) and rec.name == "pathplan" and scan.metadata is None:
+                    scan.metadata = dict(rec.metadata)
+                elif isinstance(rec, Footer):
+                    scan.complete = True
+    except GeneratorExit:
+        raise
+    except Exception as err:  # noqa: BLE001 - truncated or corrupt: keep what was whole
+        scan.error = f"{err.__class__.__name__}: {err}" if str(err) else err.__class__.__name__
+
+
+def _scan_file(path: Path, fid: int) -> tuple[_Scan, np.ndarray]:
+    scan = _Scan(path)
+    rows = np.zeros(1024, _SCALARS)
+    n = 0
+    for topic, msg in _stream(path, scan):
+        if topic == TOPIC_EPISODE:
+            try:
+                m = _parse(msg.data)
+            except Exception:  # noqa: BLE001
+                scan.bad_messages += 1
+                continue
+            if n == len(rows):
+                rows = np.concatenate([rows, np.zeros(len(rows), _SCALARS)])
+            bb, ba, el = m.b_before, m.b_after, m.eligibility
+            rows[n] = (
+                m.index, m.steps, m.arrived, m.arrival_time if m.arrived else -1, m.n_collisions,
+                m.min_clearance, m.R, m.R_time, m.R_dist,
+                (bb.goal, bb.smth, bb.clsn), (ba.goal, ba.smth, ba.clsn), (el.goal, el.smth, el.clsn), fid,
+            )
+            n += 1
+        elif topic == TOPIC_CONFIG and scan.config is None:
+            try:
+                scan.config = json.loads(msg.data)
+            except ValueError:
+                pass
+        elif topic == TOPIC_PROGRESS:
+            try:
+                scan.progress.append(json.loads(msg.data))
+            except ValueError:
+                pass
+    return scan, rows[:n]
+
+
+def _config_of(scan: _Scan) -> dict | None:
+    if scan.config and "world" in scan.config and "experiment" in scan.config:
+        return scan.config
+    md = scan.metadata
+    if md and "world" in md and "experiment" in md:
+        try:
+            return {"world": json.loads(md["world"]), "experiment": json.loads(md["experiment"]),
+                    "format": md.get("format"), "pathplan_version": md.get("pathplan_version")}
+        except ValueError:
+            return None
+    return None
+
+
+def _ranges(idx: np.ndarray) -> str:
+    """``[0,1,2,5,6]`` -> ``"0..2, 5..6"`` (at most a few ranges)."""
+    if len(idx) == 0:
+        return "none"
+    breaks = np.flatnonzero(np.diff(idx) != 1)
+    starts = np.r_[idx[0], idx[breaks + 1]]
+    ends = np.r_[idx[breaks], idx[-1]]
+    parts = [f"{a}..{b}" if a != b else f"{a}" for a, b in zip(starts.tolist(), ends.tolist())]
+    return ", ".join(parts[:5]) + (f", ... ({len(parts)} ranges)" if len(parts) > 5 else "")
+
+
+def _indexed_count(path: Path) -> int | None:
+    """``/episode`` message count from the file's summary (None without one)."""
+    try:
+        with open(path, "rb") as fh:
+            summ = make_reader(fh).get_summary()
+        if summ is None or summ.statistics is None:
+            return None
+        ids = [c.id for c in summ.channels.values() if c.topic == TOPIC_EPISODE]
+        return sum(summ.statistics.channel_message_counts.get(i, 0) for i in ids)
+    except Exception:  # noqa: BLE001
+        return None
+
+
+def read_log(run_dir: str | Path) -> LogData:
+    """Read every log file of ``run_dir`` (or one ``.mcap`` file) as one log.
+
+    Files are read in the order they were written; an episode logged twice (a
+    resume that overlapped) keeps its later copy. A file cut short (a killed
+    writer) is read up to its last complete chunk; ``notes`` says how many
+    episodes were recovered and from which file. Raises PathplanError when
+    there is no log, or nothing in it can be read.
+    """
+    run_dir = Path(run_dir)
+    files = log_files(run_dir)
+    if not files:
+        raise PathplanError(f"{run_dir}: no log here (expected {FILE_GLOB} files written by `pathplan learn`)")
+    notes: list[str] = []
+    parts, scans, indexed = [], [], []
+    cfg: dict | None = None
+    cfg_file: Path | None = None
+    for fid, f in enumerate(files):
+        scan, rows = _scan_file(f, fid)
+        scans.append(scan)
+        parts.append(rows)
+        ok_index = False
+        span = f"episodes {_ranges(np.unique(rows['index']))}" if len(rows) else "no episodes"
+        if scan.complete and scan.error is None:
+            count = _indexed_count(f)
+            ok_index = count is not None
+            if count is not None and count != len(rows) + scan.bad_messages:
+                notes.append(f"{f.name}: index lists {count} episodes but {len(rows)} were read")
+        else:
+            what = "damaged at its end" if scan.complete else "incomplete (writer interrupted?)"
+            notes.append(
+                f"{f.name}: {what}: recovered {len(rows)} episodes ({span}) "
+                f"up to the last complete chunk [{scan.error or 'no footer'}]"
+            )
+        if scan.bad_messages:
+            notes.append(f"{f.name}: skipped {scan.bad_messages} undecodable /episode messages")
+        indexed.append(ok_index)
+        c = _config_of(scan)
+        if c is not None:
+            if cfg is None:
+                cfg, cfg_file = c, f
+            elif c.get("world") != cfg.get("world"):
+                notes.append(f"{f.name}: its world differs from {cfg_file.name}'s; using {cfg_file.name}'s")
+    if cfg is None:
+        raise PathplanError(
+            f"{run_dir}: nothing recoverable: no file names its world and experiment "
+            f"({'; '.join(n for n in notes) or 'empty log'})"
+        )
+    try:
+        world = parse(World, cfg["world"], f"{cfg_file} (/config world)")
+        experiment = parse(Experiment, cfg["experiment"], f"{cfg_file} (/config experiment)")
+    except PathplanError as err:
+        raise PathplanError(f"{cfg_file}: the logged world or experiment is not valid: {err}") from None
+
+    rows = np.concatenate(parts) if parts else np.zeros(0, _SCALARS)
+    if len(rows):
+        rev = rows["index"][::-1]
+        _, first_rev = np.unique(rev, return_index=True)  # sorted by index; last copy wins
+        keep = len(rows) - 1 - first_rev
+        dup = len(rows) - len(keep)
+        if dup:
+            notes.append(f"{dup} episodes were logged more than once (a resumed run); kept the later copy")
+        rows = rows[keep]
+        idx = rows["index"]
+        expected = idx[-1] - idx[0] + 1
+        if expected != len(idx):
+            missing = np.setdiff1d(np.arange(idx[0], idx[-1] + 1), idx)
+            notes.append(f"{len(missing)} episodes missing from the log: {_ranges(missing)}")
+    elif not any(s.error for s in scans):
+        notes.append("the log holds no episodes")
+
+    progress = [p for s in scans for p in s.progress]
+    wall = 0.0
+    known = False
+    for s in scans:
+        t0 = (s.config or {}).get("wall_time")
+        ts = [p.get("wall_time") for p in s.progress if isinstance(p.get("wall_time"), (int, float))]
+        if isinstance(t0, (int, float)) and ts:
+            wall += max(ts) - t0
+            known = True
+    return LogData(
+        run_dir=run_dir,
+        files=files,
+        world=world,
+        experiment=experiment,
+        config=cfg,
+        index=rows["index"].copy(),
+        steps=rows["steps"].copy(),
+        arrived=rows["arrived"].copy(),
+        arrival_time=rows["arrival_time"].copy(),
+        n_collisions=rows["n_collisions"].copy(),
+        min_clearance=rows["min_clearance"].copy(),
+        R=rows["R"].copy(),
+        R_time=rows["R_time"].copy(),
+        R_dist=rows["R_dist"].copy(),
+        b_before=rows["b_before"].copy(),
+        b_after=rows["b_after"].copy(),
+        eligibility=rows["eligibility"].copy(),
+        notes=notes,
+        wall_duration=wall if known else None,
+        progress=progress,
+        _file_of=rows["file"].copy(),
+        _indexed=indexed,
+    )
+
+
+def window_means(values: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
+    """Means of consecutive windows of ``window`` values -> (centres [episode position], means).
+    A last partial window is kept if at least half full."""
+    v = np.asarray(values, dtype=float)
+    w = max(1, int(window))
+    n_full = len(v) // w
+    means = [v[: n_full * w].reshape(n_full, w).mean(axis=1)] if n_full else []
+    centres = [np.arange(n_full) * w + (w - 1) / 2] if n_full else []
+    rest = len(v) - n_full * w
+    if rest and (rest * 2 >= w or n_full == 0):
+        means.append(np.array([v[n_full * w :].mean()]))
+        centres.append(np.array([n_full * w + (rest - 1) / 2]))
+    if not means:
+        return np.zeros(0), np.zeros(0)
+    return np.concatenate(centres), np.concatenate(means)
+
