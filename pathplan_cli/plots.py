@@ -1,0 +1,218 @@
+"""Figures from a run's log (the paper's Figs. 3-6), drawn with matplotlib's Agg backend.
+
+* Fig. 3: ``R``, ``R_time``, ``R_dist`` averaged over each window of episodes
+  (10,000 in the paper); several runs (seeds) give a mean +- sd band;
+* Fig. 4: the weights ``b1``, ``b2``, ``b3`` over learning;
+* Figs. 5-6: the deterministic path (``T -> 0``, argmin) with the initial and the
+  learned weights, re-planned from the logged world and experiment.
+
+Everything needed is in the log (:func:`pathplan_cli.log.read_log`); nothing is
+printed. :func:`draw_world` and :func:`plot_episode` also serve ``pathplan plan --plot``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # no display, ever: figures go to files
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import patches  # noqa: E402
+
+from pathplan_cli.config import Circle, Polygon, Rectangle, World  # noqa: E402
+from pathplan_cli.errors import PathplanError  # noqa: E402
+from pathplan_cli.log import LogData, read_log, window_means  # noqa: E402
+
+FIGSIZE = (8.0, 5.0)
+"""Figure size [inches]; at DPI this gives 800 x 500 pixel PNGs."""
+DPI = 100
+TERM_LABELS = ("b1 (E_goal)", "b2 (E_smth)", "b3 (E_clsn)")
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    try:
+        fig.savefig(path, dpi=DPI)
+    except OSError as err:
+        raise PathplanError(f"{path}: cannot write the figure ({err.strerror or err})") from None
+    finally:
+        plt.close(fig)
+    return path
+
+
+def effective_window(n: int, window: int) -> int:
+    """``window`` [episodes], reduced to ``n // 10`` (at least 1) for a run shorter than 10 windows."""
+    if window < 1:
+        raise PathplanError(f"window must be at least 1 episode, got {window}")
+    return max(1, min(int(window), n // 10))
+
+
+# ------------------------------------------------------------------------ world
+def draw_world(ax, world: World) -> None:
+    """Walls, obstacles, start (green) and goal (red, with its arrival radius) on ``ax``."""
+    W, H = float(world.arena.width), float(world.arena.height)
+    ax.add_patch(patches.Rectangle((0, 0), W, H, fill=False, lw=2.0, ec="black"))
+    style = dict(fc="0.6", ec="0.25", lw=1.0)
+    for ob in world.obstacles:
+        if isinstance(ob, Rectangle):
+            (x0, y0), (x1, y1) = ob.min, ob.max
+            ax.add_patch(patches.Rectangle((x0, y0), x1 - x0, y1 - y0, **style))
+        elif isinstance(ob, Circle):
+            ax.add_patch(patches.Circle(ob.center, ob.radius, **style))
+        elif isinstance(ob, Polygon):
+            ax.add_patch(patches.Polygon(ob.vertices, closed=True, **style))
+    sx, sy = world.start
+    gx, gy = world.goal
+    if world.goal_radius > 0:
+        ax.add_patch(patches.Circle((gx, gy), world.goal_radius, fc=(0.85, 0.15, 0.1, 0.15), ec=(0.85, 0.15, 0.1), lw=0.8))
+    ax.plot([sx], [sy], "o", color="tab:green", ms=8, zorder=5, label="start")
+    ax.plot([gx], [gy], "*", color="tab:red", ms=12, zorder=5, label="goal")
+    pad = 0.02 * max(W, H)
+    ax.set_xlim(-pad, W + pad)
+    ax.set_ylim(-pad, H + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [world units]")
+    ax.set_ylabel("y [world units]")
+
+
+def _draw_path(ax, positions: np.ndarray, collision_steps: Sequence[int], label_every: int | None = None) -> None:
+    """The path ``r_0..r_N`` with time labels; a collision at time ``t`` (segment
+    ``r_{t-1} -> r_t``) is drawn red and marked with an x at ``r_t``."""
+    p = np.asarray(positions, dtype=float).reshape(-1, 2)
+    n = len(p) - 1
+    ax.plot(p[:, 0], p[:, 1], "-", color="tab:blue", lw=1.5, zorder=3, label="path")
+    ax.plot(p[:, 0], p[:, 1], ".", color="tab:blue", ms=5, zorder=4)
+    if label_every is None:
+        label_every = max(1, int(np.ceil(n / 25)))
+    # one label per run of equal positions ("0-120" for a robot that never moved)
+    t = 0
+    while t <= n:
+        u = t
+        while u < n and np.array_equal(p[u + 1], p[t]):
+            u += 1
+        if t % label_every == 0 or u > t or t == n:
+            text = str(t) if u == t else f"{t}-{u}"
+            ax.annotate(text, p[t], textcoords="offset points", xytext=(3, 3), fontsize=7, color="0.2", zorder=6)
+        t = u + 1
+    cs = [t for t in collision_steps if 1 <= t <= n]
+    for j, t in enumerate(cs):
+        ax.plot(p[t - 1 : t + 1, 0], p[t - 1 : t + 1, 1], "-", color="red", lw=2.5, zorder=4)
+        ax.plot([p[t, 0]], [p[t, 1]], "x", color="red", ms=10, mew=2.5, zorder=7,
+                label="collision" if j == 0 else None)
+        ax.annotate(f"t={t}", p[t], textcoords="offset points", xytext=(5, -11), fontsize=8, color="red", zorder=7)
+
+
+def _episode_title(title: str, arrived: bool, arrival_time: int | None, collisions: Sequence[int],
+                   min_clearance: float, R: float) -> str:
+    arr = f"arrived at t={arrival_time}" if arrived else "timeout"
+    col = f"collisions at t={', '.join(map(str, collisions))}" if collisions else "no collision"
+    return f"{title}\n{arr}; {col}; min clearance {min_clearance:.2f}; R = {R:.2f}"
+
+
+def plot_episode(world: World, episode, path_png: str | Path, title: str = "") -> Path:
+    """One ``episode.Episode`` drawn on its world (time steps labelled, collisions marked) -> PNG."""
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    draw_world(ax, world)
+    _draw_path(ax, episode.positions, episode.collision_steps)
+    ax.set_title(_episode_title(title, episode.arrived, episode.arrival_time, episode.collision_steps,
+                                episode.min_clearance, episode.R), fontsize=10)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    return _save(fig, Path(path_png))
+
+
+# ----------------------------------------------------------------------- curves
+def _need_episodes(log: LogData) -> None:
+    if len(log) == 0:
+        raise PathplanError(f"{log.run_dir}: the log holds no episodes to plot")
+
+
+def plot_rewards(logs: Sequence[LogData], path_png: str | Path, window: int = 10_000) -> Path:
+    """Fig. 3: window means of ``R``, ``R_time``, ``R_dist`` against episodes; with several
+    runs, the mean over runs and a +- 1 sd band (runs truncated to the shortest)."""
+    if not logs:
+        raise PathplanError("plot_rewards: no runs given")
+    for log in logs:
+        _need_episodes(log)
+    n = min(len(log) for log in logs)
+    w = effective_window(n, window)
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    first = int(logs[0].index[0])
+    for name, color in (("R", "black"), ("R_time", "tab:blue"), ("R_dist", "tab:orange")):
+        curves = []
+        for log in logs:
+            x, m = window_means(getattr(log, name)[:n], w)
+            curves.append(m)
+        M = np.vstack(curves)
+        x = x + first
+        mean = M.mean(axis=0)
+        ax.plot(x, mean, "-", color=color, lw=2 if name == "R" else 1.3, marker="." if len(x) < 40 else None, label=name)
+        if len(logs) > 1:
+            sd = M.std(axis=0, ddof=1)
+            ax.fill_between(x, mean - sd, mean + sd, color=color, alpha=0.2, lw=0)
+    runs = f"{len(logs)} runs, mean ± sd" if len(logs) > 1 else logs[0].world.name
+    ax.set_title(f"Reward, mean over each window of {w:,} episodes ({runs})", fontsize=10)
+    ax.set_xlabel("episode")
+    ax.set_ylabel("reward [0-10]")
+    ax.set_ylim(-0.3, 10.3)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    return _save(fig, Path(path_png))
+
+
+def plot_weights(log: LogData, path_png: str | Path, max_points: int = 2000) -> Path:
+    """Fig. 4: ``b1``, ``b2``, ``b3`` after each episode (thinned to ``max_points``)."""
+    _need_episodes(log)
+    step = max(1, int(np.ceil(len(log) / max_points)))
+    sel = np.r_[np.arange(0, len(log), step), len(log) - 1]
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    x = np.r_[log.index[0], log.index[sel] + 1]  # b after episode k = b before episode k+1
+    for k, (label, color) in enumerate(zip(TERM_LABELS, ("tab:blue", "tab:green", "tab:red"))):
+        y = np.r_[log.b_before[0, k], log.b_after[sel, k]]
+        ax.plot(x, y, "-", color=color, lw=1.5, label=label)
+    if (log.b_after < 0).any():
+        ax.axhline(0.0, color="0.5", lw=0.8, ls=":")  # b3 < 0 turns D_clsn attractive (MODEL.md)
+    ax.set_title(f"Weights over learning ({log.world.name}, {len(log):,} episodes)", fontsize=10)
+    ax.set_xlabel("episode")
+    ax.set_ylabel("weight")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    return _save(fig, Path(path_png))
+
+
+def deterministic_path(log: LogData, weights: Sequence[float]):
+    """The argmin path (``uniforms=None``) of the logged world with ``weights`` -> ``episode.Episode``."""
+    from pathplan_cli.episode import rollout
+    from pathplan_cli.objective import Scene
+
+    scene = Scene.build(log.world, log.experiment)
+    e = log.experiment
+    return rollout(scene, np.asarray(weights, dtype=float), e.policy.temperature, e.reward, uniforms=None)
+
+
+def plot_run(run_dir: str | Path, window: int = 10_000) -> list[Path]:
+    """Figs. 3-6 of one run from its log alone -> the PNGs written into ``run_dir``."""
+    run_dir = Path(run_dir)
+    log = read_log(run_dir)
+    _need_episodes(log)
+    out_dir = run_dir if run_dir.is_dir() else run_dir.parent
+    out = [
+        plot_rewards([log], out_dir / "fig3_reward.png", window),
+        plot_weights(log, out_dir / "fig4_weights.png"),
+    ]
+    b0 = np.array(log.experiment.objective.weights, dtype=float)
+    b1 = log.b_after[-1]
+    for name, b, what in (("fig5_path_initial.png", b0, "initial"), ("fig6_path_learned.png", b1, "learned")):
+        ep = deterministic_path(log, b)
+        bs = ", ".join(f"{v:.4g}" for v in b)
+        title = f"Deterministic path with the {what} weights b = ({bs})"
+        if what == "learned":
+            title += f" after {len(log):,} episodes"
+        out.append(plot_episode(log.world, ep, out_dir / name, title))
+    return out
