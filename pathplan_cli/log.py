@@ -51,7 +51,7 @@ from foxglove_schemas_protobuf.TextPrimitive_pb2 import TextPrimitive
 from foxglove_schemas_protobuf.TriangleListPrimitive_pb2 import TriangleListPrimitive
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from mcap.reader import McapReader, make_reader
-from mcap.records import Channel, Footer, Message, Metadata, Schema
+from mcap.records import Channel, Footer, Message, MessageIndex, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
@@ -274,6 +274,90 @@ class _LogFile:
             self.stream.close()
 
 
+_MSG_HEAD = np.dtype([("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"), ("log", "<u8"), ("pub", "<u8")])
+"""An MCAP Message record up to its data: opcode, record length, channel, sequence, log and publish time."""
+
+
+def _writer_internals(w: Writer):
+    """The chunk builder and statistics of an mcap ``Writer`` (private API of mcap 1.x), or None."""
+    cb = getattr(w, "_Writer__chunk_builder", None)
+    st = getattr(w, "_Writer__statistics", None)
+    fin = getattr(w, "_Writer__finalize_chunk", None)
+    size = getattr(w, "_Writer__chunk_size", None)
+    rb = getattr(cb, "record_writer", None)
+    if None in (cb, st, fin, size, rb) or not hasattr(rb, "_buffer") or not hasattr(cb, "message_indices"):
+        return None
+    return cb, st, fin, size, rb._buffer
+
+
+FAST_APPEND = True
+"""Append runs of messages to the chunk in bulk (False: ``Writer.add_message`` one by one)."""
+
+
+def add_messages(w: Writer, channel_id: int, times: list[int], datas: list[bytes], seqs: list[int]) -> None:
+    """``w.add_message(channel_id, t, data, t, seq)`` for each message, in bulk.
+
+    Same records, message index, statistics and chunk boundaries as the loop of
+    ``add_message`` calls (a chunk closes after the message that takes it past
+    ``chunk_size``), at a fraction of the Python cost: the record headers of the
+    whole run are one NumPy array and the chunk buffer gets one write per chunk.
+    Falls back to the loop if the installed mcap's internals differ.
+    """
+    internals = _writer_internals(w) if FAST_APPEND else None
+    if internals is None:
+        for t, d, q in zip(times, datas, seqs):
+            w.add_message(channel_id, t, d, t, q & 0xFFFFFFFF)
+        return
+    cb, st, finalize, chunk_size, _ = internals
+    m = len(datas)
+    if m == 0:
+        return
+    lens = np.fromiter(map(len, datas), dtype=np.int64, count=m)
+    head = np.empty(m, _MSG_HEAD)
+    head["op"] = 0x05  # Opcode.MESSAGE
+    head["len"] = lens + 22
+    head["ch"] = channel_id
+    head["seq"] = np.asarray(seqs, dtype=np.int64) & 0xFFFFFFFF
+    head["log"] = times
+    head["pub"] = times
+    hb = head.tobytes()
+    rec = lens + _MSG_HEAD.itemsize  # record sizes [bytes]
+    # statistics, exactly as add_message keeps them
+    if st.message_count == 0:
+        st.message_start_time = times[0]
+    st.message_start_time = min(st.message_start_time, min(times))
+    st.message_end_time = max(st.message_end_time, max(times))
+    st.channel_message_counts[channel_id] += m
+    st.message_count += m
+    H = _MSG_HEAD.itemsize
+    i = 0
+    while i < m:
+        buf = cb.record_writer._buffer
+        base = cb.count
+        # messages i..j-1 go into this chunk: up to and including the one that passes chunk_size
+        ends = base + np.cumsum(rec[i:])
+        over = np.flatnonzero(ends > chunk_size)
+        j = i + (int(over[0]) + 1 if len(over) else m - i)
+        offsets = (base + np.r_[0, np.cumsum(rec[i : j - 1])]).tolist()
+        if cb.num_messages == 0:
+            cb.message_start_time = times[i]
+        cb.message_start_time = min(cb.message_start_time, min(times[i:j]))
+        cb.message_end_time = max(cb.message_end_time, max(times[i:j]))
+        idx = cb.message_indices.get(channel_id)
+        if not idx:
+            idx = cb.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+        idx.records.extend(zip(times[i:j], offsets))
+        cb.num_messages += j - i
+        parts = []
+        for k in range(i, j):
+            parts.append(hb[k * H : (k + 1) * H])
+            parts.append(datas[k])
+        buf.write(b"".join(parts))
+        if cb.count > chunk_size:
+            finalize()
+        i = j
+
+
 class RunLog:
     """The MCAP sink of one learning run: ``write(batch)`` after every chunk, then ``close()``.
 
@@ -406,33 +490,40 @@ class RunLog:
             self._error = self._error or err
 
     def _write_batch(self, batch: EpisodeBatch) -> None:
+        """Episodes in segments that end at a file limit, a ``/path`` episode or a flush, so
+        the file stays in ``log_time`` order and each segment is one bulk append."""
         msgs = schema.encode_batch(batch)
-        index = batch.index.tolist()
-        f = self._file
-        ch = f.ch_episode
-        add = f.w.add_message
+        index = batch.index[: batch.n]
+        n = batch.n
         every = self.path_every
-        for i, data in enumerate(msgs):
-            k = index[i]
+        paths = set(np.flatnonzero(index % every == 0).tolist()) if every else set()
+        i = 0
+        while i < n:
+            f = self._file
             if self.episodes_per_file is not None and f.episodes >= self.episodes_per_file:
                 self._finish_file()
                 f = self._file = self._open()
-                ch, add = f.ch_episode, f.w.add_message
             if not f.started:
-                f.begin(k)
-            t = k * NS_PER_EPISODE
-            add(ch, t, data, t, k & 0xFFFFFFFF)
-            f.episodes += 1
-            if every and k % every == 0:
-                self._write_path(batch, i, t)
-            self._since_flush += 1
+                f.begin(int(index[i]))
+            j = min(n, i + self.flush_every - self._since_flush)
+            if self.episodes_per_file is not None:
+                j = min(j, i + self.episodes_per_file - f.episodes)
+            nxt = [p for p in paths if i <= p < j]
+            if nxt:
+                j = min(nxt) + 1  # the path right after its episode
+            add_messages(f.w, f.ch_episode, (index[i:j] * NS_PER_EPISODE).tolist(), msgs[i:j], index[i:j].tolist())
+            f.episodes += j - i
+            self._since_flush += j - i
+            if j - 1 in paths:
+                self._write_path(batch, j - 1, log_time(index[j - 1]))
             if self._since_flush >= self.flush_every:
-                self._last_b = batch.b_after[i].tolist()
-                self._flush(k + 1)
-        j = batch.n - 1
-        self.episodes_written += batch.n
+                self._last_b = batch.b_after[j - 1].tolist()
+                self._flush(int(index[j - 1]) + 1)
+            i = j
+        j = n - 1
+        self.episodes_written += n
         self._last_b = batch.b_after[j].tolist()
-        self._last = (index[j], batch.positions[j, : batch.steps[j] + 1].copy(), batch.collision_steps(j),
+        self._last = (int(index[j]), batch.positions[j, : batch.steps[j] + 1].copy(), batch.collision_steps(j),
                       self._path_info(batch, j))
 
     @staticmethod

@@ -330,3 +330,22 @@ def test_sigkilled_writer_leaves_a_readable_log(tmp_path):
     assert log.index.tolist() == list(range(n))
     assert any("incomplete" in note for note in log.notes)
     shutil.rmtree(run)
+
+
+# ------------------------------------------------------------ bulk append == loop
+@pytest.mark.parametrize("chunk_size", [1 << 20, 20_000, 500])
+def test_bulk_append_writes_the_same_bytes_as_add_message(tmp_path, monkeypatch, chunk_size):
+    import pathplan_cli.log as logmod
+
+    monkeypatch.setattr(logmod.time, "time", lambda: 1234.5)  # the only non-deterministic bytes
+    batches = [synthetic_batch(250, k * 250) for k in range(4)]
+    out = {}
+    for fast in (True, False):
+        monkeypatch.setattr(logmod, "FAST_APPEND", fast)
+        d = tmp_path / f"fast{fast}"
+        write_synthetic(d, batches, path_every=100, flush_every=300, chunk_size=chunk_size)
+        out[fast] = log_files(d)[0].read_bytes()
+    assert out[True] == out[False]
+    with open(log_files(tmp_path / "fastTrue")[0], "rb") as fh:
+        summ = make_reader(fh).get_summary()
+    assert len(summ.chunk_indexes) > (4 if chunk_size < 1 << 20 else 3)
