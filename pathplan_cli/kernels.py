@@ -55,11 +55,13 @@ from pathplan_cli.records import EpisodeBatch
 MAX_TABLE_CELLS = 50_000_000
 """Largest lattice table (cells) :func:`make_runner` builds (two float64 tables: 800 MB)."""
 
-EXP_CUT = 700.0
-"""Weights ``exp(-x)`` with ``x > EXP_CUT`` are set to 0 (NumPy gives < 1e-304 there)."""
+EXP_CUT = 50.0
+"""Candidates with ``(E_v - min E_v)/T > EXP_CUT`` get weight 0 and no ``exp``: their
+weights, < e^-50 = 2e-22 each against the best one's 1, cannot move the sum (>= 1)
+of at most ~10^4 of them by half an ulp."""
 
 LANES = 8
-"""Width of the lane-wise sums over candidates (one AVX-512 register of float64)."""
+"""Lanes of the minimum over candidates (one AVX-512 register of float64)."""
 
 _LOG2E = 1.4426950408889634
 _LN2_HI = 6.93147180369123816490e-01  # fdlibm: low 21 bits zero, so n * _LN2_HI is exact
@@ -68,8 +70,9 @@ _LN2_LO = 1.90821492927058770002e-10
 
 # ----------------------------------------------------------------------- geometry
 @njit(cache=True, nogil=True)
-def _point_segment_distance(px, py, ax, ay, bx, by):
-    """Scalar :func:`pathplan_cli.world.point_segment_distance`."""
+def _point_segment_offset(px, py, ax, ay, bx, by):
+    """``p - proj(p)`` onto the segment ``a -> b``, as :func:`pathplan_cli.world.point_segment_distance`
+    computes it before its ``hypot``."""
     abx = bx - ax
     aby = by - ay
     apx = px - ax
@@ -79,9 +82,7 @@ def _point_segment_distance(px, py, ax, ay, bx, by):
     if denom > 0:
         t = (apx * abx + apy * aby) / denom
     t = min(max(t, 0.0), 1.0)
-    qx = ax + t * abx
-    qy = ay + t * aby
-    return math.hypot(px - qx, py - qy)
+    return px - (ax + t * abx), py - (ay + t * aby)
 
 
 @njit(cache=True, nogil=True)
@@ -91,18 +92,12 @@ def _cross(ox, oy, ax, ay, bx, by):
 
 @njit(cache=True, nogil=True)
 def _on(ox, oy, ax, ay, px, py, d):
-    return (
-        d == 0
-        and min(ox, ax) <= px
-        and px <= max(ox, ax)
-        and min(oy, ay) <= py
-        and py <= max(oy, ay)
-    )
+    return d == 0 and min(ox, ax) <= px and px <= max(ox, ax) and min(oy, ay) <= py and py <= max(oy, ay)
 
 
 @njit(cache=True, nogil=True)
 def _segments_intersect(p1x, p1y, p2x, p2y, q1x, q1y, q2x, q2y):
-    """Scalar :func:`pathplan_cli.world.segments_intersect` (closed segments)."""
+    """Scalar :func:`pathplan_cli.world.segments_intersect` (closed segments; exact on integers)."""
     d1 = _cross(q1x, q1y, q2x, q2y, p1x, p1y)
     d2 = _cross(q1x, q1y, q2x, q2y, p2x, p2y)
     d3 = _cross(p1x, p1y, p2x, p2y, q1x, q1y)
@@ -137,7 +132,12 @@ def _point_in_polygon(x, y, vx, vy, lo, hi):
 
 @njit(cache=True, nogil=True)
 def _segment_polygon_distance(ax, ay, bx, by, vx, vy, lo, hi):
-    """Scalar :func:`pathplan_cli.world.segment_polygon_distance`: 0 if they meet."""
+    """Scalar :func:`pathplan_cli.world.segment_polygon_distance`: 0 if they meet.
+
+    The nearest pair is chosen on squared distances and only its ``hypot`` is
+    taken (the reference takes all 3m and their minimum; equal up to ~1 ulp
+    where two pairs are within rounding of each other).
+    """
     n = hi - lo
     for i in range(n):
         j = lo + (i + 1) % n
@@ -145,16 +145,23 @@ def _segment_polygon_distance(ax, ay, bx, by, vx, vy, lo, hi):
             return 0.0
     if _point_in_polygon(ax, ay, vx, vy, lo, hi) or _point_in_polygon(bx, by, vx, vy, lo, hi):
         return 0.0
-    da = np.inf
-    db = np.inf
-    dv = np.inf
+    best = np.inf
+    bdx = 0.0
+    bdy = 0.0
     for i in range(n):
         j = lo + (i + 1) % n
         e0x, e0y, e1x, e1y = vx[lo + i], vy[lo + i], vx[j], vy[j]
-        da = min(da, _point_segment_distance(ax, ay, e0x, e0y, e1x, e1y))
-        db = min(db, _point_segment_distance(bx, by, e0x, e0y, e1x, e1y))
-        dv = min(dv, _point_segment_distance(e0x, e0y, ax, ay, bx, by))
-    return min(min(da, db), dv)
+        for q in range(3):
+            if q == 0:
+                dx, dy = _point_segment_offset(ax, ay, e0x, e0y, e1x, e1y)
+            elif q == 1:
+                dx, dy = _point_segment_offset(bx, by, e0x, e0y, e1x, e1y)
+            else:
+                dx, dy = _point_segment_offset(e0x, e0y, ax, ay, bx, by)
+            d2 = dx * dx + dy * dy
+            if d2 < best:
+                best, bdx, bdy = d2, dx, dy
+    return math.hypot(bdx, bdy)
 
 
 @njit(cache=True, nogil=True)
@@ -173,7 +180,8 @@ def segment_clearance(ax, ay, bx, by, W, H, rho, vx, vy, poly_off, circles):
     for p in range(len(poly_off) - 1):
         d = min(d, _segment_polygon_distance(ax, ay, bx, by, vx, vy, poly_off[p], poly_off[p + 1]))
     for c in range(circles.shape[0]):
-        d = min(d, max(_point_segment_distance(circles[c, 0], circles[c, 1], ax, ay, bx, by) - circles[c, 2], 0.0))
+        dx, dy = _point_segment_offset(circles[c, 0], circles[c, 1], ax, ay, bx, by)
+        d = min(d, max(math.hypot(dx, dy) - circles[c, 2], 0.0))
     return max(d - rho, 0.0)
 
 
@@ -193,23 +201,26 @@ def _achievement(x, alpha, beta, gamma, delta):
 
 
 # ---------------------------------------------------------------------- one step
+# A step: E_v for all K candidates (table window, contiguous per column of
+# vx), its minimum, the survivors (E_v - min <= EXP_CUT * T; the others have
+# weight < e^-EXP_CUT and are dropped), their terms and weights, lane-wise
+# sums, and the inverse-CDF draw among the survivors.
 @njit(cache=True, nogil=True)
-def _terms_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, col_vx, col_h, col_k0, cvy, Eg, Es, Ec):
-    """Eq. (2)-(5) for all K candidates from table cells ``base + c*ny + j`` (column ``c``
-    of the candidate window, ``j`` in ``[-h_c, h_c]``); returns nothing, fills Eg, Es, Ec (K,)."""
+def _energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, col_h, col_k0, cvy, Ev):
+    """Eq. (1)-(5) for all K candidates from table cells ``base + c*ny + j`` (column ``c`` of the
+    candidate window, ``j`` in ``[-h_c, h_c]``) into ``Ev`` (K,), in the order of ``objective.energy``."""
+    # Unsigned indices: numba then emits no negative-index wraparound, and the loop vectorises.
     for c in range(len(col_h)):
         dx = col_vx[c] - pvx
         dx2 = dx * dx
         h = col_h[c]
-        k0 = col_k0[c] + h
-        cb = base + c * ny
-        for j in range(-h, h + 1):
-            k = k0 + j
+        k0 = np.uint64(col_k0[c])
+        cb = np.uint64(base + c * ny - h)
+        for j in range(np.uint64(2 * h + 1)):
             g = dg_tab[cb + j] - dgr  # Eq. (3)
-            Eg[k] = abs(g) * g  # Eq. (2): sgn(G) G^2
-            dy = cvy[k] - pvy
-            Es[k] = dx2 + dy * dy  # Eq. (4)
-            Ec[k] = ec_tab[cb + j]  # Eq. (5), tabulated
+            dy = cvy[k0 + j] - pvy
+            # Eq. (1) of Eq. (2) sgn(G) G^2, Eq. (4) |v - v_prev|^2, Eq. (5) tabulated
+            Ev[k0 + j] = (abs(g) * g) * b0 + (dx2 + dy * dy) * b1 + ec_tab[cb + j] * b2
 
 
 @njit(cache=True, nogil=True)
@@ -221,42 +232,96 @@ def _lookup(dg_tab, ec_tab, nx, ny, jx, jy, x, y, gx, gy, D_clsn):
 
 
 @njit(cache=True, nogil=True)
-def _terms_slow(dg_tab, ec_tab, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, cix, ciy, cvx, cvy, Eg, Es, Ec):
-    """Like :func:`_terms_window`, candidate by candidate, for a window that leaves the table."""
+def _terms_slow(dg_tab, ec_tab, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, b0, b1, b2,
+                cix, ciy, cvx, cvy, Eg, Es, Ec, Ev):  # fmt: skip
+    """Terms and E_v candidate by candidate, for a window that leaves the table."""
     for k in range(len(cix)):
         dg, ec = _lookup(dg_tab, ec_tab, nx, ny, ix + cix[k], iy + ciy[k], rx + cvx[k], ry + cvy[k], gx, gy, D_clsn)
         g = dg - dgr
-        Eg[k] = abs(g) * g
         dx = cvx[k] - pvx
         dy = cvy[k] - pvy
+        Eg[k] = abs(g) * g
         Es[k] = dx * dx + dy * dy
         Ec[k] = ec
+        Ev[k] = Eg[k] * b0 + Es[k] * b1 + Ec[k] * b2
 
 
 @njit(cache=True, nogil=True)
-def _energy_min(Eg, Es, Ec, b0, b1, b2, Ev):
-    """Eq. (1) in the order of ``objective.energy``; returns ``min E_v``."""
-    m = np.inf
-    for k in range(len(Ev)):
-        e = Eg[k] * b0 + Es[k] * b1 + Ec[k] * b2
-        Ev[k] = e
-        m = min(m, e)
-    return m
+def _min_lanes(Ev):
+    """``min Ev`` over ``Ev`` padded with +inf to a multiple of LANES (8 independent lanes; exact)."""
+    m0 = m1 = m2 = m3 = m4 = m5 = m6 = m7 = np.inf
+    for o in range(np.uint64(0), np.uint64(len(Ev)), np.uint64(LANES)):
+        e0, e1, e2, e3 = Ev[o], Ev[o + 1], Ev[o + 2], Ev[o + 3]
+        e4, e5, e6, e7 = Ev[o + 4], Ev[o + 5], Ev[o + 6], Ev[o + 7]
+        m0 = e0 if e0 < m0 else m0
+        m1 = e1 if e1 < m1 else m1
+        m2 = e2 if e2 < m2 else m2
+        m3 = e3 if e3 < m3 else m3
+        m4 = e4 if e4 < m4 else m4
+        m5 = e5 if e5 < m5 else m5
+        m6 = e6 if e6 < m6 else m6
+        m7 = e7 if e7 < m7 else m7
+    return min(min(min(m0, m1), min(m2, m3)), min(min(m4, m5), min(m6, m7)))
 
 
 @njit(cache=True, nogil=True)
-def _weights(Ev, m, T, w, wbits, wscale):
-    """Unnormalised Boltzmann weights ``exp(-(E_v - m)/T)`` (Eq. 7) into ``w`` (K,).
+def _survivors(Ev, K, m, dcut, ks):
+    """Indices ``k`` (ascending) with ``Ev[k] - m <= dcut`` into ``ks``; returns their number."""
+    cnt = np.uint64(0)
+    for k in range(np.uint64(K)):
+        ks[cnt] = k
+        cnt += np.uint64(Ev[k] - m <= dcut)
+    return np.int64(cnt)
 
-    A branch-free exp: ``exp(x) = 2^n exp(r)``, ``|r| <= ln2/2``; ``2^n`` is built
-    from its bits in ``wbits`` (int64), read back through ``wscale`` (its float64 view).
+
+@njit(cache=True, nogil=True)
+def _survivor_terms(ks, cnt, fast, dg_tab, ec_tab, base, off, dgr, pvx, pvy, cvx, cvy, Eg, Es, Ec, Ev, m, T,
+                    cg, cs, cc, y):  # fmt: skip
+    """Terms (cg, cs, cc) and exponents ``y = (E_v - m)/T`` of the survivors, compacted.
+
+    ``fast``: recompute the terms from the table window (the same arithmetic as
+    :func:`_energy_window`, so the same values); otherwise copy them from Eg, Es, Ec.
     """
-    K = len(Ev)
-    for k in range(K):
-        y = (Ev[k] - m) / T
-        x = -min(y, EXP_CUT)
-        n = np.floor(x * _LOG2E + 0.5)
-        r = (x - n * _LN2_HI) - n * _LN2_LO
+    if fast:
+        ub = np.uint64(base)
+        for j in range(np.uint64(cnt)):
+            k = ks[j]
+            p = ub + off[k]
+            g = dg_tab[p] - dgr
+            dx = cvx[k] - pvx
+            dy = cvy[k] - pvy
+            cg[j] = abs(g) * g
+            cs[j] = dx * dx + dy * dy
+            cc[j] = ec_tab[p]
+            y[j] = (Ev[k] - m) / T
+    else:
+        for j in range(np.uint64(cnt)):
+            k = ks[j]
+            cg[j] = Eg[k]
+            cs[j] = Es[k]
+            cc[j] = Ec[k]
+            y[j] = (Ev[k] - m) / T
+    for j in range(cnt, cnt + 4):  # pad to a whole block of 4 for _sums
+        cg[j] = 0.0
+        cs[j] = 0.0
+        cc[j] = 0.0
+        y[j] = np.inf
+
+
+@njit(cache=True, nogil=True)
+def _weights(y, n, w, wbits, wscale):
+    """Unnormalised Boltzmann weights ``w = exp(-y)`` (Eq. 7) for ``y[:n]`` in ``[0, ~EXP_CUT]``;
+    0 where ``y`` is inf (padding).
+
+    A branch-free exp that vectorises: ``exp(x) = 2^n exp(r)``, ``|r| <= ln2/2``,
+    degree-13 Taylor polynomial (truncation < 5e-18); ``2^n`` is built from its
+    bits in ``wbits`` (int64) and read back through ``wscale`` (its float64 view).
+    """
+    for k in range(np.uint64(n)):
+        yk = y[k]
+        x = -min(yk, 2.0 * EXP_CUT)
+        nf = np.floor(x * _LOG2E + 0.5)
+        r = (x - nf * _LN2_HI) - nf * _LN2_LO
         p = 1.0 / 6227020800.0
         p = p * r + 1.0 / 479001600.0
         p = p * r + 1.0 / 39916800.0
@@ -271,69 +336,72 @@ def _weights(Ev, m, T, w, wbits, wscale):
         p = p * r + 0.5
         p = p * r + 1.0
         p = p * r + 1.0
-        wbits[k] = (np.int64(n) + 1023) << 52
-        w[k] = p if y <= EXP_CUT else 0.0
-    for k in range(K):
+        wbits[k] = (np.int64(nf) + 1023) << 52
+        w[k] = p if yk <= 2.0 * EXP_CUT else 0.0
+    for k in range(np.uint64(n)):
         w[k] *= wscale[k]
 
 
 @njit(cache=True, nogil=True)
-def _sums(w, Eg, Es, Ec, blk, acc):
-    """Lane-wise sums over candidates (arrays padded to a multiple of LANES with w = 0).
+def _sums(w, cg, cs, cc, nb, blk):
+    """4-lane sums over ``4 * nb`` compacted survivors (padding has w = 0, terms 0).
 
-    Fills ``blk`` (K/LANES,) with the block sums of ``w``; returns
-    ``(sum w, sum w Eg, sum w Es, sum w Ec)``. ``acc``: (4, LANES) scratch.
+    Fills ``blk[:nb]`` with the sums of blocks of 4; returns
+    ``(sum w, sum w Eg, sum w Es, sum w Ec)``.
     """
-    acc[:, :] = 0.0
-    for i in range(len(blk)):
-        o = i * LANES
-        s = 0.0
-        for j in range(LANES):
-            wk = w[o + j]
-            s += wk
-            acc[1, j] += wk * Eg[o + j]
-            acc[2, j] += wk * Es[o + j]
-            acc[3, j] += wk * Ec[o + j]
-        blk[i] = s
-    total = 0.0
-    for i in range(len(blk)):
-        total += blk[i]
-    sg = 0.0
-    ss = 0.0
-    sc = 0.0
-    for j in range(LANES):
-        sg += acc[1, j]
-        ss += acc[2, j]
-        sc += acc[3, j]
-    return total, sg, ss, sc
+    a0 = a1 = a2 = a3 = 0.0
+    g0 = g1 = g2 = g3 = 0.0
+    s0 = s1 = s2 = s3 = 0.0
+    c0 = c1 = c2 = c3 = 0.0
+    for i in range(np.uint64(nb)):
+        o = np.uint64(4) * i
+        w0, w1, w2, w3 = w[o], w[o + 1], w[o + 2], w[o + 3]
+        a0 += w0
+        a1 += w1
+        a2 += w2
+        a3 += w3
+        g0 += w0 * cg[o]
+        g1 += w1 * cg[o + 1]
+        g2 += w2 * cg[o + 2]
+        g3 += w3 * cg[o + 3]
+        s0 += w0 * cs[o]
+        s1 += w1 * cs[o + 1]
+        s2 += w2 * cs[o + 2]
+        s3 += w3 * cs[o + 3]
+        c0 += w0 * cc[o]
+        c1 += w1 * cc[o + 1]
+        c2 += w2 * cc[o + 2]
+        c3 += w3 * cc[o + 3]
+        blk[i] = (w0 + w1) + (w2 + w3)
+    return (a0 + a1) + (a2 + a3), (g0 + g1) + (g2 + g3), (s0 + s1) + (s2 + s3), (c0 + c1) + (c2 + c3)
 
 
 @njit(cache=True, nogil=True)
-def _draw(w, blk, target, K):
-    """Inverse-CDF draw (``policy.sample``): the first index whose cumulative weight
-    exceeds ``target = u * total``, walking block sums, then the block."""
+def _draw(w, blk, nb, n, target):
+    """Inverse-CDF draw (``policy.sample``) among ``n`` compacted weights: the first ``j``
+    whose cumulative weight exceeds ``target = u * total``, walking block sums, then the block."""
     c = 0.0
-    for i in range(len(blk)):
+    for i in range(nb):
         nxt = c + blk[i]
-        if nxt > target or i == len(blk) - 1:
+        if nxt > target or i == nb - 1:
             last = -1
-            for k in range(i * LANES, min((i + 1) * LANES, K)):
-                if w[k] > 0.0:
-                    c += w[k]
-                    last = k
+            for j in range(4 * i, min(4 * i + 4, n)):
+                if w[j] > 0.0:
+                    c += w[j]
+                    last = j
                     if c > target:
-                        return k
+                        return j
             if last >= 0:
-                return last  # rounding: the block's sum exceeded target, its running sum did not
+                return last  # rounding: the block sum exceeded target, the running sum did not
         c = nxt
-    return K - 1
+    return n - 1
 
 
 # --------------------------------------------------------------------- the chunk
 @njit(cache=True, nogil=True)
 def learn_chunk(
     dg_tab, ec_tab, nx, ny, sx, sy,
-    cand, cix, ciy, col_vx, col_h, col_k0, nv,
+    cand, cix, ciy, off, col_vx, col_h, col_k0, nv,
     W, H, rho, poly_x, poly_y, poly_off, circles,
     start, goal, v0, goal_radius, max_steps, D_clsn, dist_start,
     T, rew, eps, batch, baseline_n, clip,
@@ -345,25 +413,31 @@ def learn_chunk(
 
     Tables (``nx * ny`` cells, flat, lattice point ``(ix, iy)`` at ``ix * ny + iy``):
     ``dg_tab`` goal distance, ``ec_tab`` E_clsn; ``(sx, sy)`` the start's cell.
-    Candidates: ``cand`` (K, 2) velocities, ``cix, ciy`` (K,) in lattice steps,
+    Candidates: ``cand`` (K, 2) velocities, ``cix, ciy`` (K,) in lattice steps, ``off`` (K,)
+    table offsets from the window's corner cell ``(ix - nv, iy)``,
     columns ``col_vx, col_h, col_k0`` (vx, half-height, first k) of half-width ``nv``.
     Geometry as in :func:`segment_clearance`. ``rew``: (c1, c2, time abcd, dist abcd).
     State, mutated: ``b, grad`` (3,), ``counters`` (2,) = (episode, baseline).
     Outputs: the arrays of :class:`~pathplan_cli.records.EpisodeBatch`.
     """
     K = cand.shape[0]
-    KP = len(wscale)  # K padded to a multiple of LANES
+    KP = len(wscale)  # K padded to a multiple of LANES, plus a block of 4
     cvx = cand[:, 0].copy()
     cvy = cand[:, 1].copy()
     Eg = np.zeros(KP)
     Es = np.zeros(KP)
     Ec = np.zeros(KP)
-    Ev = np.zeros(K)
+    Ev = np.full(KP - 4, np.inf)  # padded with +inf for _min_lanes
+    ks = np.zeros(KP, np.uint64)
+    cg = np.zeros(KP)
+    cs = np.zeros(KP)
+    cc = np.zeros(KP)
+    y = np.zeros(KP)
     w = np.zeros(KP)
-    blk = np.zeros(KP // LANES)
-    acc = np.zeros((4, LANES))
+    blk = np.zeros(KP // 4)
     gx = goal[0]
     gy = goal[1]
+    dcut = EXP_CUT * T
     episode = int(counters[0])
     baseline = counters[1]
     for e in range(uniforms.shape[0]):
@@ -388,18 +462,26 @@ def learn_chunk(
         for q in range(max_steps):
             o_coll[e, q] = False
         while not arrived and t < max_steps:
-            if nv <= ix < nx - nv and nv <= iy < ny - nv:
-                _terms_window(dg_tab, ec_tab, ny, (ix - nv) * ny + iy, dgr, pvx, pvy, col_vx, col_h, col_k0, cvy, Eg, Es, Ec)
+            fast = nv <= ix < nx - nv and nv <= iy < ny - nv
+            base = (ix - nv) * ny + iy
+            if fast:
+                _energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, col_h, col_k0, cvy, Ev)
             else:
-                _terms_slow(dg_tab, ec_tab, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, cix, ciy, cvx, cvy, Eg, Es, Ec)
-            m = _energy_min(Eg, Es, Ec, b0, b1, b2, Ev)  # Eq. (1)
-            _weights(Ev, m, T, w, wbits, wscale)  # Eq. (7), unnormalised
-            total, sg, ss, sc = _sums(w, Eg, Es, Ec, blk, acc)
-            i = _draw(w, blk, u_row[t] * total, K)
+                _terms_slow(dg_tab, ec_tab, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, b0, b1, b2,
+                            cix, ciy, cvx, cvy, Eg, Es, Ec, Ev)  # fmt: skip
+            m = _min_lanes(Ev)
+            n = _survivors(Ev, K, m, dcut, ks)
+            _survivor_terms(ks, n, fast, dg_tab, ec_tab, base, off, dgr, pvx, pvy, cvx, cvy, Eg, Es, Ec, Ev, m, T,
+                            cg, cs, cc, y)  # fmt: skip
+            nb = (n + 3) // 4
+            _weights(y, 4 * nb, w, wbits, wscale)  # Eq. (7), unnormalised
+            total, sg, ss, sc = _sums(w, cg, cs, cc, nb, blk)
+            j = _draw(w, blk, nb, n, u_row[t] * total)
+            i = ks[j]
             # eligibility, Eq. (14)-(15)
-            el0 += -(Eg[i] - sg / total) / T
-            el1 += -(Es[i] - ss / total) / T
-            el2 += -(Ec[i] - sc / total) / T
+            el0 += -(cg[j] - sg / total) / T
+            el1 += -(cs[j] - ss / total) / T
+            el2 += -(cc[j] - sc / total) / T
             vx = cvx[i]
             vy = cvy[i]
             nrx = rx + vx
@@ -535,8 +617,9 @@ class ChunkRunner:
         self.poly_x = np.ascontiguousarray(allv[:, 0], dtype=float)
         self.poly_y = np.ascontiguousarray(allv[:, 1], dtype=float)
         self.circles = np.ascontiguousarray(geo.circles, dtype=float).reshape(-1, 3)
+        self.off = ((self.cix + nv) * ny + self.ciy).astype(np.uint64)  # table offset of candidate k from the window's corner
         K = len(self.cand)
-        kp = -(-K // LANES) * LANES
+        kp = -(-K // LANES) * LANES + 4
         self.wbits = np.zeros(kp, np.int64)
         self.wscale = self.wbits.view(np.float64)
 
@@ -567,7 +650,7 @@ class ChunkRunner:
         sx, sy = self.start_cell
         learn_chunk(
             self.dg_tab, self.ec_tab, self.nx, self.ny, sx, sy,
-            self.cand, self.cix, self.ciy, self.col_vx, self.col_h, self.col_k0, self.nv,
+            self.cand, self.cix, self.ciy, self.off, self.col_vx, self.col_h, self.col_k0, self.nv,
             scene.geometry.width, scene.geometry.height, scene.geometry.robot_radius,
             self.poly_x, self.poly_y, self.poly_off, self.circles,
             scene.start, scene.goal, scene.v0, scene.goal_radius, scene.max_steps, scene.D_clsn, self.dist_start,
