@@ -811,7 +811,7 @@ def read_log(run_dir: str | Path) -> LogData:
             if count is not None and count != len(rows) + scan.bad_messages:
                 notes.append(f"{f.name}: index lists {count} episodes but {len(rows)} were read")
         else:
-            what = "damaged at its end" if scan.complete else "incomplete (writer interrupted?)"
+            what = "damaged at its end" if scan.complete else "incomplete (writer interrupted, or a damaged chunk)"
             notes.append(
                 f"{f.name}: {what}: recovered {len(rows)} episodes ({span}) "
                 f"up to the last complete chunk [{scan.error or 'no footer'}]"
