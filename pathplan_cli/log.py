@@ -38,17 +38,12 @@ from typing import Any
 
 import numpy as np
 from foxglove_schemas_protobuf.Color_pb2 import Color
-from foxglove_schemas_protobuf.CubePrimitive_pb2 import CubePrimitive
-from foxglove_schemas_protobuf.CylinderPrimitive_pb2 import CylinderPrimitive
 from foxglove_schemas_protobuf.KeyValuePair_pb2 import KeyValuePair
 from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
 from foxglove_schemas_protobuf.Point3_pb2 import Point3
 from foxglove_schemas_protobuf.Pose_pb2 import Pose
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
-from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
-from foxglove_schemas_protobuf.TextPrimitive_pb2 import TextPrimitive
-from foxglove_schemas_protobuf.TriangleListPrimitive_pb2 import TriangleListPrimitive
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from mcap.reader import McapReader, make_reader
 from mcap.records import Channel, Footer, Message, MessageIndex, Metadata, Schema
@@ -70,7 +65,11 @@ FRAME = "world"
 """``frame_id`` of every SceneUpdate entity."""
 
 TOPIC_CONFIG, TOPIC_WORLD, TOPIC_EPISODE, TOPIC_PATH, TOPIC_PROGRESS = (
-    "/config", "/world", "/episode", "/path", "/progress",
+    "/config",
+    "/world",
+    "/episode",
+    "/path",
+    "/progress",
 )
 
 
@@ -156,35 +155,64 @@ def world_scene(world: World, timestamp_ns: int = 0) -> SceneUpdate:
     W, H = float(world.arena.width), float(world.arena.height)
     walls = entity("walls")
     walls.lines.add(
-        type=LinePrimitive.LINE_LOOP, pose=_pose(), thickness=3, scale_invariant=True,
-        points=[_pt(0, 0), _pt(W, 0), _pt(W, H), _pt(0, H)], color=_color(0.1, 0.1, 0.1),
+        type=LinePrimitive.LINE_LOOP,
+        pose=_pose(),
+        thickness=3,
+        scale_invariant=True,
+        points=[_pt(0, 0), _pt(W, 0), _pt(W, H), _pt(0, H)],
+        color=_color(0.1, 0.1, 0.1),
     )
     for j, ob in enumerate(world.obstacles):
         e = entity(f"obstacle/{j}")
         e.metadata.append(KeyValuePair(key="type", value=ob.type))
         if isinstance(ob, Rectangle):
             (x0, y0), (x1, y1) = ob.min, ob.max
-            e.cubes.add(pose=_pose((x0 + x1) / 2, (y0 + y1) / 2, 1.0), size=Vector3(x=x1 - x0, y=y1 - y0, z=2.0),
-                        color=_color(*OBSTACLE_COLOR))
+            e.cubes.add(
+                pose=_pose((x0 + x1) / 2, (y0 + y1) / 2, 1.0),
+                size=Vector3(x=x1 - x0, y=y1 - y0, z=2.0),
+                color=_color(*OBSTACLE_COLOR),
+            )
         elif isinstance(ob, Circle):
             d = 2 * float(ob.radius)
-            e.cylinders.add(pose=_pose(*ob.center, 1.0), size=Vector3(x=d, y=d, z=2.0), bottom_scale=1, top_scale=1,
-                            color=_color(*OBSTACLE_COLOR))
+            e.cylinders.add(
+                pose=_pose(*ob.center, 1.0),
+                size=Vector3(x=d, y=d, z=2.0),
+                bottom_scale=1,
+                top_scale=1,
+                color=_color(*OBSTACLE_COLOR),
+            )
         elif isinstance(ob, Polygon):
             tri = e.triangles.add(pose=_pose(0, 0, 0.01), color=_color(*OBSTACLE_COLOR))
             for t in triangulate(ob.vertices):
                 tri.points.extend(_pt(*ob.vertices[k]) for k in t)
-            e.lines.add(type=LinePrimitive.LINE_LOOP, pose=_pose(), thickness=2, scale_invariant=True,
-                        points=[_pt(*p, 0.02) for p in ob.vertices], color=_color(0.2, 0.2, 0.25))
+            e.lines.add(
+                type=LinePrimitive.LINE_LOOP,
+                pose=_pose(),
+                thickness=2,
+                scale_invariant=True,
+                points=[_pt(*p, 0.02) for p in ob.vertices],
+                color=_color(0.2, 0.2, 0.25),
+            )
     for name, p, col in (("start", world.start, (0.1, 0.7, 0.2)), ("goal", world.goal, (0.85, 0.15, 0.1))):
         e = entity(name)
         e.spheres.add(pose=_pose(*p, 0.5), size=Vector3(x=3, y=3, z=3), color=_color(*col))
-        e.texts.add(pose=_pose(p[0], p[1], 4.0), billboard=True, font_size=14, scale_invariant=True,
-                    color=_color(*col), text=name)
+        e.texts.add(
+            pose=_pose(p[0], p[1], 4.0),
+            billboard=True,
+            font_size=14,
+            scale_invariant=True,
+            color=_color(*col),
+            text=name,
+        )
         if name == "goal" and world.goal_radius > 0:
             d = 2 * float(world.goal_radius)
-            e.cylinders.add(pose=_pose(*p, 0.05), size=Vector3(x=d, y=d, z=0.1), bottom_scale=1, top_scale=1,
-                            color=_color(*col, 0.3))
+            e.cylinders.add(
+                pose=_pose(*p, 0.05),
+                size=Vector3(x=d, y=d, z=0.1),
+                bottom_scale=1,
+                top_scale=1,
+                color=_color(*col, 0.3),
+            )
     return up
 
 
@@ -198,11 +226,19 @@ def path_scene(
     e.timestamp.FromNanoseconds(timestamp_ns)
     for k, v in info.items():
         e.metadata.append(KeyValuePair(key=k, value=str(v)))
-    e.lines.add(type=LinePrimitive.LINE_STRIP, pose=_pose(), thickness=2, scale_invariant=True,
-                points=[_pt(x, y, 0.3) for x, y in positions.tolist()], color=_color(0.1, 0.3, 0.9))
+    e.lines.add(
+        type=LinePrimitive.LINE_STRIP,
+        pose=_pose(),
+        thickness=2,
+        scale_invariant=True,
+        points=[_pt(x, y, 0.3) for x, y in positions.tolist()],
+        color=_color(0.1, 0.3, 0.9),
+    )
     for t in collision_steps:
         x, y = positions[t]
-        e.spheres.add(pose=_pose(float(x), float(y), 0.5), size=Vector3(x=2.5, y=2.5, z=2.5), color=_color(0.9, 0.0, 0.0))
+        e.spheres.add(
+            pose=_pose(float(x), float(y), 0.5), size=Vector3(x=2.5, y=2.5, z=2.5), color=_color(0.9, 0.0, 0.0)
+        )
     return up
 
 
@@ -390,7 +426,9 @@ class RunLog:
         compression: str = "zstd",
     ):
         if path_every < 0 or flush_every < 1 or (episodes_per_file is not None and episodes_per_file < 1):
-            raise PathplanError("RunLog: path_every >= 0, flush_every >= 1 and episodes_per_file >= 1 (or None) expected")
+            raise PathplanError(
+                "RunLog: path_every >= 0, flush_every >= 1 and episodes_per_file >= 1 (or None) expected"
+            )
         comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}.get(compression)
         if comp is None:
             raise PathplanError(f"RunLog: compression must be zstd, lz4 or none, got {compression!r}")
@@ -523,13 +561,22 @@ class RunLog:
         j = n - 1
         self.episodes_written += n
         self._last_b = batch.b_after[j].tolist()
-        self._last = (int(index[j]), batch.positions[j, : batch.steps[j] + 1].copy(), batch.collision_steps(j),
-                      self._path_info(batch, j))
+        self._last = (
+            int(index[j]),
+            batch.positions[j, : batch.steps[j] + 1].copy(),
+            batch.collision_steps(j),
+            self._path_info(batch, j),
+        )
 
     @staticmethod
     def _path_info(batch: EpisodeBatch, i: int) -> dict:
-        return {"episode": int(batch.index[i]), "R": round(float(batch.R[i]), 4), "arrived": bool(batch.arrived[i]),
-                "collisions": len(batch.collision_steps(i)), "b": [round(v, 6) for v in batch.b_after[i].tolist()]}
+        return {
+            "episode": int(batch.index[i]),
+            "R": round(float(batch.R[i]), 4),
+            "arrived": bool(batch.arrived[i]),
+            "collisions": len(batch.collision_steps(i)),
+            "b": [round(v, 6) for v in batch.b_after[i].tolist()],
+        }
 
     def _write_path(self, batch: EpisodeBatch, i: int, t: int) -> None:
         n = int(batch.steps[i])
@@ -557,9 +604,19 @@ class RunLog:
 # ============================================================================ reading
 _SCALARS = np.dtype(
     [
-        ("index", "<i8"), ("steps", "<i8"), ("arrived", "?"), ("arrival_time", "<i8"), ("n_collisions", "<i8"),
-        ("min_clearance", "<f8"), ("R", "<f8"), ("R_time", "<f8"), ("R_dist", "<f8"),
-        ("b_before", "<f8", (3,)), ("b_after", "<f8", (3,)), ("eligibility", "<f8", (3,)), ("file", "<i4"),
+        ("index", "<i8"),
+        ("steps", "<i8"),
+        ("arrived", "?"),
+        ("arrival_time", "<i8"),
+        ("n_collisions", "<i8"),
+        ("min_clearance", "<f8"),
+        ("R", "<f8"),
+        ("R_time", "<f8"),
+        ("R_dist", "<f8"),
+        ("b_before", "<f8", (3,)),
+        ("b_after", "<f8", (3,)),
+        ("eligibility", "<f8", (3,)),
+        ("file", "<i4"),
     ]
 )
 
@@ -610,7 +667,9 @@ class LogData:
         pos = int(np.searchsorted(self.index, k))
         if pos >= len(self.index) or self.index[pos] != k:
             lo, hi = (int(self.index[0]), int(self.index[-1])) if len(self.index) else (0, -1)
-            raise PathplanError(f"{self.run_dir}: episode {k} is not in the log (episodes {lo}..{hi}, {len(self)} logged)")
+            raise PathplanError(
+                f"{self.run_dir}: episode {k} is not in the log (episodes {lo}..{hi}, {len(self)} logged)"
+            )
         f = self.files[int(self._file_of[pos])]
         data = _find_episode(f, int(k), self._indexed[int(self._file_of[pos])])
         if data is None:
@@ -727,9 +786,19 @@ def _scan_file(path: Path, fid: int) -> tuple[_Scan, np.ndarray]:
                 rows = np.concatenate([rows, np.zeros(len(rows), _SCALARS)])
             bb, ba, el = m.b_before, m.b_after, m.eligibility
             rows[n] = (
-                m.index, m.steps, m.arrived, m.arrival_time if m.arrived else -1, m.n_collisions,
-                m.min_clearance, m.R, m.R_time, m.R_dist,
-                (bb.goal, bb.smth, bb.clsn), (ba.goal, ba.smth, ba.clsn), (el.goal, el.smth, el.clsn), fid,
+                m.index,
+                m.steps,
+                m.arrived,
+                m.arrival_time if m.arrived else -1,
+                m.n_collisions,
+                m.min_clearance,
+                m.R,
+                m.R_time,
+                m.R_dist,
+                (bb.goal, bb.smth, bb.clsn),
+                (ba.goal, ba.smth, ba.clsn),
+                (el.goal, el.smth, el.clsn),
+                fid,
             )
             n += 1
         elif topic == TOPIC_CONFIG and scan.config is None:
@@ -751,8 +820,12 @@ def _config_of(scan: _Scan) -> dict | None:
     md = scan.metadata
     if md and "world" in md and "experiment" in md:
         try:
-            return {"world": json.loads(md["world"]), "experiment": json.loads(md["experiment"]),
-                    "format": md.get("format"), "pathplan_version": md.get("pathplan_version")}
+            return {
+                "world": json.loads(md["world"]),
+                "experiment": json.loads(md["experiment"]),
+                "format": md.get("format"),
+                "pathplan_version": md.get("pathplan_version"),
+            }
         except ValueError:
             return None
     return None
@@ -903,4 +976,3 @@ def window_means(values: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarra
     if not means:
         return np.zeros(0), np.zeros(0)
     return np.concatenate(centres), np.concatenate(means)
-

@@ -68,7 +68,9 @@ def draw_world(ax, world: World) -> None:
     sx, sy = world.start
     gx, gy = world.goal
     if world.goal_radius > 0:
-        ax.add_patch(patches.Circle((gx, gy), world.goal_radius, fc=(0.85, 0.15, 0.1, 0.15), ec=(0.85, 0.15, 0.1), lw=0.8))
+        ax.add_patch(
+            patches.Circle((gx, gy), world.goal_radius, fc=(0.85, 0.15, 0.1, 0.15), ec=(0.85, 0.15, 0.1), lw=0.8)
+        )
     ax.plot([sx], [sy], "o", color="tab:green", ms=8, zorder=5, label="start")
     ax.plot([gx], [gy], "*", color="tab:red", ms=12, zorder=5, label="goal")
     pad = 0.02 * max(W, H)
@@ -101,13 +103,13 @@ def _draw_path(ax, positions: np.ndarray, collision_steps: Sequence[int], label_
     cs = [t for t in collision_steps if 1 <= t <= n]
     for j, t in enumerate(cs):
         ax.plot(p[t - 1 : t + 1, 0], p[t - 1 : t + 1, 1], "-", color="red", lw=2.5, zorder=4)
-        ax.plot([p[t, 0]], [p[t, 1]], "x", color="red", ms=10, mew=2.5, zorder=7,
-                label="collision" if j == 0 else None)
+        ax.plot([p[t, 0]], [p[t, 1]], "x", color="red", ms=10, mew=2.5, zorder=7, label="collision" if j == 0 else None)
         ax.annotate(f"t={t}", p[t], textcoords="offset points", xytext=(5, -11), fontsize=8, color="red", zorder=7)
 
 
-def _episode_title(title: str, arrived: bool, arrival_time: int | None, collisions: Sequence[int],
-                   min_clearance: float, R: float) -> str:
+def _episode_title(
+    title: str, arrived: bool, arrival_time: int | None, collisions: Sequence[int], min_clearance: float, R: float
+) -> str:
     arr = f"arrived at t={arrival_time}" if arrived else "timeout"
     col = f"collisions at t={', '.join(map(str, collisions))}" if collisions else "no collision"
     return f"{title}\n{arr}; {col}; min clearance {min_clearance:.2f}; R = {R:.2f}"
@@ -118,8 +120,12 @@ def plot_episode(world: World, episode, path_png: str | Path, title: str = "") -
     fig, ax = plt.subplots(figsize=FIGSIZE)
     draw_world(ax, world)
     _draw_path(ax, episode.positions, episode.collision_steps)
-    ax.set_title(_episode_title(title, episode.arrived, episode.arrival_time, episode.collision_steps,
-                                episode.min_clearance, episode.R), fontsize=10)
+    ax.set_title(
+        _episode_title(
+            title, episode.arrived, episode.arrival_time, episode.collision_steps, episode.min_clearance, episode.R
+        ),
+        fontsize=10,
+    )
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     return _save(fig, Path(path_png))
@@ -150,7 +156,9 @@ def plot_rewards(logs: Sequence[LogData], path_png: str | Path, window: int = 10
         M = np.vstack(curves)
         x = x + first
         mean = M.mean(axis=0)
-        ax.plot(x, mean, "-", color=color, lw=2 if name == "R" else 1.3, marker="." if len(x) < 40 else None, label=name)
+        ax.plot(
+            x, mean, "-", color=color, lw=2 if name == "R" else 1.3, marker="." if len(x) < 40 else None, label=name
+        )
         if len(logs) > 1:
             sd = M.std(axis=0, ddof=1)
             ax.fill_between(x, mean - sd, mean + sd, color=color, alpha=0.2, lw=0)

@@ -40,9 +40,19 @@ def summary(log: LogData, window: int = 10_000, points: int = 40) -> dict:
         "experiment": log.experiment.name,
     }
     if n == 0:
-        out.update(first=None, last=None, window=0, first_window_R=None, last_window_R=None, curve=[],
-                   curve_window=0, b_final=out["b_initial"], last_window_arrival_rate=None,
-                   last_window_collision_rate=None, episodes_per_second=None)
+        out.update(
+            first=None,
+            last=None,
+            window=0,
+            first_window_R=None,
+            last_window_R=None,
+            curve=[],
+            curve_window=0,
+            b_final=out["b_initial"],
+            last_window_arrival_rate=None,
+            last_window_collision_rate=None,
+            episodes_per_second=None,
+        )
         return out
     w = max(1, min(int(window), n // 10)) if window >= 1 else 1
     cw = max(1, math.ceil(n / max(1, points)))
@@ -102,14 +112,19 @@ def episode_gif(log: LogData, k: int, path: str | Path, fps: float = 4.0, dpi: i
     cs = set(ep["collision_steps"])
     fig, ax = plt.subplots(figsize=FIGSIZE)
     draw_world(ax, log.world)
-    line, = ax.plot([], [], "-", color="tab:blue", lw=1.5, zorder=3)
-    dots, = ax.plot([], [], ".", color="tab:blue", ms=5, zorder=4)
-    robot, = ax.plot([], [], "o", color="tab:blue", ms=9, zorder=6)
-    hits, = ax.plot([], [], "x", color="red", ms=10, mew=2.5, zorder=7)
-    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9,
-                    bbox=dict(fc="white", ec="0.7", alpha=0.8))
-    ax.set_title(_episode_title(f"Episode {k}", ep["arrived"], ep["arrival_time"], ep["collision_steps"],
-                                ep["min_clearance"], ep["R"]), fontsize=10)
+    (line,) = ax.plot([], [], "-", color="tab:blue", lw=1.5, zorder=3)
+    (dots,) = ax.plot([], [], ".", color="tab:blue", ms=5, zorder=4)
+    (robot,) = ax.plot([], [], "o", color="tab:blue", ms=9, zorder=6)
+    (hits,) = ax.plot([], [], "x", color="red", ms=10, mew=2.5, zorder=7)
+    label = ax.text(
+        0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, bbox=dict(fc="white", ec="0.7", alpha=0.8)
+    )
+    ax.set_title(
+        _episode_title(
+            f"Episode {k}", ep["arrived"], ep["arrival_time"], ep["collision_steps"], ep["min_clearance"], ep["R"]
+        ),
+        fontsize=10,
+    )
     fig.tight_layout()
 
     def frame(t: int):
@@ -134,8 +149,24 @@ def episode_gif(log: LogData, k: int, path: str | Path, fps: float = 4.0, dpi: i
 
 
 CSV_COLUMNS = (
-    "index", "steps", "arrived", "arrival_time", "n_collisions", "min_clearance", "R", "R_time", "R_dist",
-    "b1_before", "b2_before", "b3_before", "b1_after", "b2_after", "b3_after", "e1", "e2", "e3",
+    "index",
+    "steps",
+    "arrived",
+    "arrival_time",
+    "n_collisions",
+    "min_clearance",
+    "R",
+    "R_time",
+    "R_dist",
+    "b1_before",
+    "b2_before",
+    "b3_before",
+    "b1_after",
+    "b2_after",
+    "b3_after",
+    "e1",
+    "e2",
+    "e3",
 )
 """``arrival_time`` is empty on a timeout; ``e1..e3``: eligibility sums ``sum_t e_k(t)``."""
 
@@ -148,9 +179,15 @@ def export_csv(log: LogData, path: str | Path) -> Path:
             w = csv.writer(fh)
             w.writerow(CSV_COLUMNS)
             cols = [
-                log.index.tolist(), log.steps.tolist(), log.arrived.astype(int).tolist(),
-                [("" if a < 0 else a) for a in log.arrival_time.tolist()], log.n_collisions.tolist(),
-                log.min_clearance.tolist(), log.R.tolist(), log.R_time.tolist(), log.R_dist.tolist(),
+                log.index.tolist(),
+                log.steps.tolist(),
+                log.arrived.astype(int).tolist(),
+                [("" if a < 0 else a) for a in log.arrival_time.tolist()],
+                log.n_collisions.tolist(),
+                log.min_clearance.tolist(),
+                log.R.tolist(),
+                log.R_time.tolist(),
+                log.R_dist.tolist(),
                 *(log.b_before[:, j].tolist() for j in range(3)),
                 *(log.b_after[:, j].tolist() for j in range(3)),
                 *(log.eligibility[:, j].tolist() for j in range(3)),

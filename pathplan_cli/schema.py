@@ -137,15 +137,24 @@ def _varint(v: int) -> bytes:
 _TERMS_LEN = 27  # three (1-byte tag + 8-byte double)
 _HEAD = np.dtype(
     [
-        ("t_index", "u1"), ("index", "<u8"),
-        ("t_steps", "u1"), ("steps", "<u4"),
-        ("t_arrived", "u1"), ("arrived", "u1"),
-        ("t_arrival", "u1"), ("arrival_time", "<i4"),
-        ("t_R", "u1"), ("R", "<f8"),
-        ("t_R_time", "u1"), ("R_time", "<f8"),
-        ("t_R_dist", "u1"), ("R_dist", "<f8"),
-        ("t_clear", "u1"), ("min_clearance", "<f8"),
-        ("t_ncol", "u1"), ("n_collisions", "<u4"),
+        ("t_index", "u1"),
+        ("index", "<u8"),
+        ("t_steps", "u1"),
+        ("steps", "<u4"),
+        ("t_arrived", "u1"),
+        ("arrived", "u1"),
+        ("t_arrival", "u1"),
+        ("arrival_time", "<i4"),
+        ("t_R", "u1"),
+        ("R", "<f8"),
+        ("t_R_time", "u1"),
+        ("R_time", "<f8"),
+        ("t_R_dist", "u1"),
+        ("R_dist", "<f8"),
+        ("t_clear", "u1"),
+        ("min_clearance", "<f8"),
+        ("t_ncol", "u1"),
+        ("n_collisions", "<u4"),
     ]
     + [
         item
@@ -157,8 +166,15 @@ _HEAD = np.dtype(
 """Fixed-width scalar part of one message (fields 1-12), 149 bytes."""
 
 _HEAD_TAGS = {
-    "t_index": _tag(1, 1), "t_steps": _tag(2, 5), "t_arrived": _tag(3, 0), "t_arrival": _tag(4, 5),
-    "t_R": _tag(5, 1), "t_R_time": _tag(6, 1), "t_R_dist": _tag(7, 1), "t_clear": _tag(8, 1), "t_ncol": _tag(9, 5),
+    "t_index": _tag(1, 1),
+    "t_steps": _tag(2, 5),
+    "t_arrived": _tag(3, 0),
+    "t_arrival": _tag(4, 5),
+    "t_R": _tag(5, 1),
+    "t_R_time": _tag(6, 1),
+    "t_R_dist": _tag(7, 1),
+    "t_clear": _tag(8, 1),
+    "t_ncol": _tag(9, 5),
 }
 for _num, _name in ((10, "b_before"), (11, "b_after"), (12, "eligibility")):
     _HEAD_TAGS[f"t_{_name}"] = _tag(_num, 2)
@@ -254,7 +270,11 @@ PROGRESS_SCHEMA = json.dumps(
         "properties": {
             "episodes": {"type": "integer", "description": "episodes done (last index + 1)"},
             "wall_time": {"type": "number", "description": "UNIX time [s] of the flush"},
-            "b": {"type": "array", "items": {"type": "number"}, "description": "weights (b1, b2, b3) after the last episode"},
+            "b": {
+                "type": "array",
+                "items": {"type": "number"},
+                "description": "weights (b1, b2, b3) after the last episode",
+            },
         },
     }
 ).encode()

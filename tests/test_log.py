@@ -243,8 +243,22 @@ def test_log_cut_at_arbitrary_bytes_reads_up_to_last_whole_chunk(tmp_path):
     ends = _chunk_ends(src)
     assert len(ends) >= 6
     rng = np.random.default_rng(1)
-    cuts = sorted({0, 5, 8, 40, 300, ends[0][0] - 1, ends[0][0], ends[0][0] + 9, ends[2][0] + 3, len(data) - 1,
-                   len(data) - 30, *rng.integers(1, len(data), 8).tolist()})
+    cuts = sorted(
+        {
+            0,
+            5,
+            8,
+            40,
+            300,
+            ends[0][0] - 1,
+            ends[0][0],
+            ends[0][0] + 9,
+            ends[2][0] + 3,
+            len(data) - 1,
+            len(data) - 30,
+            *rng.integers(1, len(data), 8).tolist(),
+        }
+    )
     seen: set[int] = set()
     for cut in cuts:
         d = tmp_path / f"cut{cut}"

@@ -8,6 +8,7 @@ import shutil
 import numpy as np
 import pytest
 from PIL import Image
+from test_log import experiment, small_world, synthetic_batch, write_synthetic
 
 from pathplan_cli import learn
 from pathplan_cli.episode import rollout
@@ -16,7 +17,6 @@ from pathplan_cli.log import RunLog, log_files, read_log
 from pathplan_cli.objective import Scene
 from pathplan_cli.plots import DPI, FIGSIZE, plot_episode, plot_rewards, plot_run
 from pathplan_cli.replay import episode_gif, export_csv, sparkline, summary
-from test_log import experiment, small_world, synthetic_batch, write_synthetic
 
 PIXELS = (int(FIGSIZE[0] * DPI), int(FIGSIZE[1] * DPI))
 
@@ -45,8 +45,12 @@ def test_plot_run_needs_nothing_but_the_log(tmp_path):
         shutil.copy(f, alone / f.name)
     shutil.rmtree(tmp_path / "run")  # every other file of the run is gone
     paths = plot_run(alone, window=5)
-    assert [p.name for p in paths] == ["fig3_reward.png", "fig4_weights.png", "fig5_path_initial.png",
-                                       "fig6_path_learned.png"]
+    assert [p.name for p in paths] == [
+        "fig3_reward.png",
+        "fig4_weights.png",
+        "fig5_path_initial.png",
+        "fig6_path_learned.png",
+    ]
     for p in paths:
         assert p.parent == alone
         _png_ok(p)
