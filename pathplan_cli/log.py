@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import os
 import queue
 import re
 import threading
@@ -394,6 +395,12 @@ def add_messages(w: Writer, channel_id: int, times: list[int], datas: list[bytes
         i = j
 
 
+@dataclass
+class _FlushRequest:
+    done: threading.Event
+    fsync: bool
+
+
 class RunLog:
     """The MCAP sink of one learning run: ``write(batch)`` after every chunk, then ``close()``.
 
@@ -466,6 +473,17 @@ class RunLog:
         if batch.n:
             self._queue.put(batch.copy())
 
+    def flush(self, fsync: bool = False) -> None:
+        """Block until every batch written so far is in the file, its chunk closed and handed
+        to the OS (survives a killed process); ``fsync``: also wait for the disk. For checkpoints."""
+        self._check()
+        if self._closed:
+            return
+        req = _FlushRequest(threading.Event(), fsync)
+        self._queue.put(req)
+        req.done.wait()
+        self._check()
+
     def on_chunk(self, batch: EpisodeBatch, state: Any = None) -> None:
         """``learn.run``'s ``on_chunk`` callback."""
         self.write(batch)
@@ -513,6 +531,15 @@ class RunLog:
             item = self._queue.get()
             if item is None:
                 break
+            if isinstance(item, _FlushRequest):
+                try:
+                    if self._error is None:
+                        self._flush_now(item.fsync)
+                except BaseException as err:
+                    self._error = err
+                finally:
+                    item.done.set()
+                continue
             if self._error is not None:
                 continue  # keep draining so the producer never blocks
             try:
@@ -588,6 +615,14 @@ class RunLog:
         self._file.progress(episodes, self._last_b)
         self._file.w.flush()  # closes the chunk and hands it to the OS: survives SIGKILL
         self._since_flush = 0
+
+    def _flush_now(self, fsync: bool) -> None:
+        f = self._file
+        if f.started and self._since_flush and self._last is not None:
+            self._flush(self._last[0] + 1)
+        f.stream.flush()
+        if fsync:
+            os.fsync(f.stream.fileno())
 
     def _finish_file(self) -> None:
         f = self._file

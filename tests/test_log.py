@@ -363,3 +363,31 @@ def test_bulk_append_writes_the_same_bytes_as_add_message(tmp_path, monkeypatch,
     with open(log_files(tmp_path / "fastTrue")[0], "rb") as fh:
         summ = make_reader(fh).get_summary()
     assert len(summ.chunk_indexes) > (4 if chunk_size < 1 << 20 else 3)
+
+
+def test_flush_puts_every_written_episode_on_disk(tmp_path):
+    world = small_world()
+    with RunLog(tmp_path, world, experiment(), flush_every=10_000) as log:
+        log.write(synthetic_batch(37, 0))
+        log.flush(fsync=True)
+        # the file is still open and has no index, yet holds all 37 episodes
+        snapshot = tmp_path / "snap"
+        snapshot.mkdir()
+        shutil.copy(log_files(tmp_path)[0], snapshot / "log-0000.mcap")
+        log.write(synthetic_batch(5, 37))
+    part = read_log(snapshot)
+    assert part.index.tolist() == list(range(37)) and any("incomplete" in n for n in part.notes)
+    assert read_log(tmp_path).index.tolist() == list(range(42))
+
+
+def test_writer_thread_error_reaches_the_caller(tmp_path, monkeypatch):
+    import pathplan_cli.log as logmod
+
+    def boom(batch):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(logmod.schema, "encode_batch", boom)
+    log = RunLog(tmp_path, small_world(), experiment())
+    log.write(synthetic_batch(5, 0))
+    with pytest.raises(PathplanError, match="writing the log failed.*No space left"):
+        log.close()
