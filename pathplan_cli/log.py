@@ -17,27 +17,32 @@ Writing (:class:`RunLog`) happens on a writer thread fed by a bounded queue:
 ``write(batch)`` copies the batch and returns; the thread encodes, compresses
 (zstd, 1 MiB chunks) and flushes every ``flush_every`` episodes, so a run that is
 interrupted (Ctrl-C, SIGTERM, SIGKILL) leaves a log readable up to its last
-flushed chunk. Reading (:func:`read_log`) scans each file with the streaming
-reader (faster than the indexed reader on per-episode messages and flat in
-memory, shared/MCAP-NOTES.md), stops cleanly at a truncation, uses the
-file's index (summary) to check counts and to fetch single episodes, and
-reports what it recovered in ``LogData.notes``.
+flushed chunk. Reading (:func:`read_log`) locates the chunks of a finished file
+through its index (summary) - a damaged chunk is then skipped, not fatal - and
+streams a file without one (a killed writer) up to its last complete chunk;
+``LogData.notes`` says what was recovered from which file. Chunk contents are
+decoded in bulk (the fixed-width head of every ``/episode`` message as one
+NumPy array), about 6 us per episode, since mcap's per-record Python objects
+cost 2-3 times that (shared/MCAP-NOTES.md).
 """
 
 from __future__ import annotations
 
-import inspect
 import json
 import os
 import queue
 import re
+import struct
 import threading
 import time
+import zlib
 from dataclasses import dataclass, field
+from io import BytesIO
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import zstandard
 from foxglove_schemas_protobuf.Color_pb2 import Color
 from foxglove_schemas_protobuf.KeyValuePair_pb2 import KeyValuePair
 from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
@@ -46,8 +51,11 @@ from foxglove_schemas_protobuf.Pose_pb2 import Pose
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
-from mcap.reader import McapReader, make_reader
-from mcap.records import Channel, Footer, Message, MessageIndex, Metadata, Schema
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.reader import make_reader
+from mcap.records import Channel, Chunk, Footer, MessageIndex, Metadata
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
@@ -688,7 +696,6 @@ class LogData:
     wall_duration: float | None = None
     progress: list[dict] = field(default_factory=list)
     _file_of: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
-    _indexed: list[bool] = field(default_factory=list, repr=False)
 
     def __len__(self) -> int:
         return len(self.index)
@@ -706,7 +713,7 @@ class LogData:
                 f"{self.run_dir}: episode {k} is not in the log (episodes {lo}..{hi}, {len(self)} logged)"
             )
         f = self.files[int(self._file_of[pos])]
-        data = _find_episode(f, int(k), self._indexed[int(self._file_of[pos])])
+        data = _find_episode(f, int(k))
         if data is None:
             raise PathplanError(f"{f}: episode {k} could not be read again (file changed since it was scanned?)")
         return message_to_dict(_parse(data))
@@ -741,112 +748,264 @@ def message_to_dict(m) -> dict:
     }
 
 
-def _time_range(start: int, end: int) -> dict[str, int]:
-    """``iter_messages`` keywords for ``[start, end)`` (mcap >= 1.3 renamed them)."""
-    if "ending_before" in inspect.signature(McapReader.iter_messages).parameters:
-        return {"starting_at": start, "ending_before": end}
-    return {"start_time": start, "end_time": end}
-
-
-def _find_episode(path: Path, k: int, indexed: bool) -> bytes | None:
-    """Wire bytes of episode ``k`` from one file: by the chunk index if the file has one."""
-    t = log_time(k)
-    try:
-        if indexed:
-            with open(path, "rb") as fh:
-                for _s, _c, msg in make_reader(fh).iter_messages(topics=[TOPIC_EPISODE], **_time_range(t, t + 1)):
-                    if _parse(msg.data).index == k:
-                        return msg.data
-        for topic, msg in _stream(path, _Scan(path)):
-            if topic == TOPIC_EPISODE and msg.log_time == t and _parse(msg.data).index == k:
-                return msg.data
-    except Exception:  # noqa: BLE001 - a damaged file: report absence, not a traceback
-        return None
-    return None
-
-
 @dataclass
 class _Scan:
-    """What one streaming pass over a file found."""
+    """What one pass over a file found."""
 
     path: Path
+    indexed: bool = False
+    """The file's summary (index) was read: chunks were located through it."""
+    complete: bool = False
+    """The file ends with a footer (its writer finished)."""
     config: dict | None = None
     metadata: dict | None = None
     progress: list[dict] = field(default_factory=list)
-    complete: bool = False
     error: str | None = None
+    """Why the pass stopped early (streaming) or the first damaged chunk (indexed)."""
+    damaged_chunks: int = 0
     bad_messages: int = 0
+    expected: int | None = None
+    """``/episode`` count according to the index."""
 
 
-def _stream(path: Path, scan: _Scan):
-    """Yield ``(topic, Message)`` from one file, recording config/progress/metadata in ``scan``;
-    stops at the first damaged or missing byte, recording why."""
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
+def _why(err: BaseException) -> str:
+    return f"{err.__class__.__name__}: {err}" if str(err) else err.__class__.__name__
+
+
+def _summary(fh):
+    """The file's summary through mcap's indexed reader, or None (no footer, damaged index)."""
     try:
-        size = path.stat().st_size
-        with open(path, "rb") as fh:
-            reader = StreamReader(fh, validate_crcs=True, record_size_limit=max(size, 1 << 16))
-            for rec in reader.records:
-                if isinstance(rec, Message):
-                    ch = channels.get(rec.channel_id)
-                    if ch is not None:
-                        yield ch.topic, rec
-                elif isinstance(rec, Channel):
-                    channels[rec.id] = rec
-                elif isinstance(rec, Schema):
-                    schemas[rec.id] = rec
-                elif isinstance(rec, Metadata) and rec.name == "pathplan" and scan.metadata is None:
-                    scan.metadata = dict(rec.metadata)
-                elif isinstance(rec, Footer):
-                    scan.complete = True
+        reader = make_reader(fh)
+        summ = reader.get_summary()
+        if summ is None or not summ.chunk_indexes:
+            return None, None
+        return reader, summ
+    except Exception:  # noqa: BLE001 - a file without a usable index: stream it instead
+        return None, None
+
+
+def _chunks(fh, scan: _Scan, channels: dict[int, str], t_range: tuple[int, int] | None = None):
+    """Chunk records of a file, located by its index when it has one, else by streaming
+    from the start; stops (streaming) or skips (indexed) at damage, noting it in ``scan``.
+    ``channels`` (id -> topic) is filled from the summary or from the records met.
+    ``t_range``: only chunks whose time range meets ``[t0, t1]``."""
+    size = os.fstat(fh.fileno()).st_size
+    reader, summ = _summary(fh)
+    if summ is not None:
+        scan.indexed = scan.complete = True
+        channels.update({c.id: c.topic for c in summ.channels.values()})
+        ep_ids = [c.id for c in summ.channels.values() if c.topic == TOPIC_EPISODE]
+        if summ.statistics is not None:
+            scan.expected = sum(summ.statistics.channel_message_counts.get(i, 0) for i in ep_ids)
+        try:
+            for md in reader.iter_metadata():
+                if md.name == "pathplan" and scan.metadata is None:
+                    scan.metadata = dict(md.metadata)
+        except Exception:  # noqa: BLE001 - metadata is a fallback only
+            pass
+        for ci in sorted(summ.chunk_indexes, key=lambda c: c.chunk_start_offset):
+            if t_range is not None and (ci.message_end_time < t_range[0] or ci.message_start_time > t_range[1]):
+                continue
+            try:
+                fh.seek(ci.chunk_start_offset)
+                head = fh.read(9)
+                if len(head) < 9 or head[0] != Opcode.CHUNK:
+                    raise McapError(f"no chunk record at offset {ci.chunk_start_offset}")
+                yield Chunk.read(ReadDataStream(fh))
+            except Exception as err:  # noqa: BLE001 - skip this chunk, keep the others
+                scan.damaged_chunks += 1
+                scan.error = scan.error or f"chunk at byte {ci.chunk_start_offset}: {_why(err)}"
+        return
+    fh.seek(0)
+    try:
+        for rec in StreamReader(fh, emit_chunks=True, record_size_limit=max(size, 1 << 16)).records:
+            if isinstance(rec, Chunk):
+                if t_range is None or not (rec.message_end_time < t_range[0] or rec.message_start_time > t_range[1]):
+                    yield rec
+            elif isinstance(rec, Channel):
+                channels[rec.id] = rec.topic
+            elif isinstance(rec, Metadata) and rec.name == "pathplan" and scan.metadata is None:
+                scan.metadata = dict(rec.metadata)
+            elif isinstance(rec, Footer):
+                scan.complete = True
     except GeneratorExit:
         raise
     except Exception as err:  # noqa: BLE001 - truncated or corrupt: keep what was whole
-        scan.error = f"{err.__class__.__name__}: {err}" if str(err) else err.__class__.__name__
+        scan.error = _why(err)
+
+
+def _decompress(chunk: Chunk) -> bytes:
+    """The chunk's records, CRC-checked."""
+    if chunk.compression == "zstd":
+        data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+    elif chunk.compression == "lz4":
+        import lz4.frame
+
+        data = lz4.frame.decompress(chunk.data)
+    elif chunk.compression == "":
+        data = chunk.data
+    else:
+        raise McapError(f"unsupported chunk compression {chunk.compression!r}")
+    if len(data) != chunk.uncompressed_size:
+        raise McapError(f"chunk decompressed to {len(data)} bytes, expected {chunk.uncompressed_size}")
+    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise McapError("chunk CRC mismatch")
+    return data
+
+
+def _messages(data: bytes, channels: dict[int, str]):
+    """``(topic, log_time, start, end)`` of every Message record in a chunk's bytes
+    (``data[start:end]`` is the message); Channel records met are added to ``channels``."""
+    unpack = struct.unpack_from
+    o, end = 0, len(data)
+    while o + 9 <= end:
+        op = data[o]
+        (ln,) = unpack("<Q", data, o + 1)
+        b = o + 9
+        o = b + ln
+        if o > end:
+            raise McapError("record runs past the end of its chunk")
+        if op == Opcode.MESSAGE:
+            ch, _seq, t = unpack("<HIQ", data, b)
+            topic = channels.get(ch)
+            if topic is not None:
+                yield topic, t, b + 22, o
+        elif op == Opcode.CHANNEL:
+            rec = Channel.read(ReadDataStream(BytesIO(data[b:o])))
+            channels[rec.id] = rec.topic
+
+
+_TAG_POS = [(name, schema._HEAD.fields[name][1], tag) for name, tag in schema._HEAD_TAGS.items()]
+_HEAD_PROBE = np.zeros(1, schema._HEAD)
+for _name, _pos, _tag in _TAG_POS:
+    _HEAD_PROBE[_name] = _tag
+_TAG_MASK = np.zeros(schema._HEAD.itemsize, bool)
+for _name, _pos, _tag in _TAG_POS:
+    _TAG_MASK[_pos] = True
+_TAG_BYTES = _HEAD_PROBE.view(np.uint8)[_TAG_MASK]
+
+FAST_DECODE = True
+"""Decode the fixed-width scalar head of messages written by :func:`schema.encode_batch`
+with NumPy (False: protobuf for every message)."""
+
+
+def _decode_episodes(data: bytes, spans: list[tuple[int, int]], fid: int, scan: _Scan) -> np.ndarray:
+    """Scalar rows of the ``/episode`` messages ``data[start:end]``, in order.
+
+    Messages that begin with :func:`schema.encode_batch`'s 149-byte head (every tag
+    byte where it puts it) are read from that head as one NumPy array; any other
+    valid encoding goes through the protobuf class. Undecodable ones are counted.
+    """
+    m = len(spans)
+    rows = np.zeros(m, _SCALARS)
+    rows["file"] = fid
+    starts = np.fromiter((a for a, _ in spans), np.int64, m)
+    lens = np.fromiter((b - a for a, b in spans), np.int64, m)
+    H = schema._HEAD.itemsize
+    slow = np.ones(m, bool)
+    if FAST_DECODE:
+        cand = np.flatnonzero(lens >= H)
+        if len(cand):
+            raw = np.frombuffer(data, np.uint8)[starts[cand, None] + np.arange(H)]
+            ok = (raw[:, _TAG_MASK] == _TAG_BYTES).all(axis=1)
+            head = np.ascontiguousarray(raw[ok]).view(schema._HEAD).ravel()
+            sel = cand[ok]
+            for name in ("index", "steps", "n_collisions", "min_clearance", "R", "R_time", "R_dist"):
+                rows[name][sel] = head[name]
+            arrived = head["arrived"] != 0
+            rows["arrived"][sel] = arrived
+            rows["arrival_time"][sel] = np.where(arrived, head["arrival_time"], -1)
+            for name in ("b_before", "b_after", "eligibility"):
+                for k in range(3):
+                    rows[name][sel, k] = head[f"{name}{k}"]
+            slow[sel] = False
+    good = np.ones(m, bool)
+    for i in np.flatnonzero(slow).tolist():
+        try:
+            msg = _parse(data[spans[i][0] : spans[i][1]])
+        except Exception:  # noqa: BLE001
+            good[i] = False
+            continue
+        bb, ba, el = msg.b_before, msg.b_after, msg.eligibility
+        rows[i] = (
+            msg.index,
+            msg.steps,
+            msg.arrived,
+            msg.arrival_time if msg.arrived else -1,
+            msg.n_collisions,
+            msg.min_clearance,
+            msg.R,
+            msg.R_time,
+            msg.R_dist,
+            (bb.goal, bb.smth, bb.clsn),
+            (ba.goal, ba.smth, ba.clsn),
+            (el.goal, el.smth, el.clsn),
+            fid,
+        )
+    scan.bad_messages += int((~good).sum())
+    return rows[good]
 
 
 def _scan_file(path: Path, fid: int) -> tuple[_Scan, np.ndarray]:
+    """Every ``/episode`` scalar row of one file, plus its config, progress and state."""
     scan = _Scan(path)
-    rows = np.zeros(1024, _SCALARS)
-    n = 0
-    for topic, msg in _stream(path, scan):
-        if topic == TOPIC_EPISODE:
-            try:
-                m = _parse(msg.data)
-            except Exception:  # noqa: BLE001
-                scan.bad_messages += 1
-                continue
-            if n == len(rows):
-                rows = np.concatenate([rows, np.zeros(len(rows), _SCALARS)])
-            bb, ba, el = m.b_before, m.b_after, m.eligibility
-            rows[n] = (
-                m.index,
-                m.steps,
-                m.arrived,
-                m.arrival_time if m.arrived else -1,
-                m.n_collisions,
-                m.min_clearance,
-                m.R,
-                m.R_time,
-                m.R_dist,
-                (bb.goal, bb.smth, bb.clsn),
-                (ba.goal, ba.smth, ba.clsn),
-                (el.goal, el.smth, el.clsn),
-                fid,
-            )
-            n += 1
-        elif topic == TOPIC_CONFIG and scan.config is None:
-            try:
-                scan.config = json.loads(msg.data)
-            except ValueError:
-                pass
-        elif topic == TOPIC_PROGRESS:
-            try:
-                scan.progress.append(json.loads(msg.data))
-            except ValueError:
-                pass
-    return scan, rows[:n]
+    parts = []
+    channels: dict[int, str] = {}
+    try:
+        with open(path, "rb") as fh:
+            for chunk in _chunks(fh, scan, channels):
+                try:
+                    data = _decompress(chunk)
+                    spans = []
+                    for topic, _t, a, b in _messages(data, channels):
+                        if topic == TOPIC_EPISODE:
+                            spans.append((a, b))
+                        elif topic == TOPIC_CONFIG and scan.config is None:
+                            scan.config = _json(data[a:b])
+                        elif topic == TOPIC_PROGRESS:
+                            p = _json(data[a:b])
+                            if p is not None:
+                                scan.progress.append(p)
+                except Exception as err:  # noqa: BLE001 - a damaged chunk
+                    scan.damaged_chunks += 1
+                    scan.error = scan.error or _why(err)
+                    if not scan.indexed:
+                        break  # streaming: what follows a damaged chunk cannot be trusted
+                    continue
+                if spans:
+                    parts.append(_decode_episodes(data, spans, fid, scan))
+    except OSError as err:
+        scan.error = _why(err)
+    rows = np.concatenate(parts) if parts else np.zeros(0, _SCALARS)
+    return scan, rows
+
+
+def _json(data: bytes) -> dict | None:
+    try:
+        d = json.loads(data)
+    except ValueError:
+        return None
+    return d if isinstance(d, dict) else None
+
+
+def _find_episode(path: Path, k: int) -> bytes | None:
+    """Wire bytes of episode ``k`` from one file; only chunks whose time range holds it are opened."""
+    t = log_time(k)
+    scan = _Scan(path)
+    channels: dict[int, str] = {}
+    try:
+        with open(path, "rb") as fh:
+            for chunk in _chunks(fh, scan, channels, (t, t)):
+                try:
+                    data = _decompress(chunk)
+                    for topic, tm, a, b in _messages(data, channels):
+                        if topic == TOPIC_EPISODE and tm == t and _parse(data[a:b]).index == k:
+                            return data[a:b]
+                except Exception:  # noqa: BLE001 - damaged chunk: look in the next one
+                    continue
+    except OSError:
+        return None
+    return None
 
 
 def _config_of(scan: _Scan) -> dict | None:
@@ -877,19 +1036,6 @@ def _ranges(idx: np.ndarray) -> str:
     return ", ".join(parts[:5]) + (f", ... ({len(parts)} ranges)" if len(parts) > 5 else "")
 
 
-def _indexed_count(path: Path) -> int | None:
-    """``/episode`` message count from the file's summary (None without one)."""
-    try:
-        with open(path, "rb") as fh:
-            summ = make_reader(fh).get_summary()
-        if summ is None or summ.statistics is None:
-            return None
-        ids = [c.id for c in summ.channels.values() if c.topic == TOPIC_EPISODE]
-        return sum(summ.statistics.channel_message_counts.get(i, 0) for i in ids)
-    except Exception:  # noqa: BLE001
-        return None
-
-
 def read_log(run_dir: str | Path) -> LogData:
     """Read every log file of ``run_dir`` (or one ``.mcap`` file) as one log.
 
@@ -904,20 +1050,22 @@ def read_log(run_dir: str | Path) -> LogData:
     if not files:
         raise PathplanError(f"{run_dir}: no log here (expected {FILE_GLOB} files written by `pathplan learn`)")
     notes: list[str] = []
-    parts, scans, indexed = [], [], []
+    parts, scans = [], []
     cfg: dict | None = None
     cfg_file: Path | None = None
     for fid, f in enumerate(files):
         scan, rows = _scan_file(f, fid)
         scans.append(scan)
         parts.append(rows)
-        ok_index = False
         span = f"episodes {_ranges(np.unique(rows['index']))}" if len(rows) else "no episodes"
-        if scan.complete and scan.error is None:
-            count = _indexed_count(f)
-            ok_index = count is not None
-            if count is not None and count != len(rows) + scan.bad_messages:
-                notes.append(f"{f.name}: index lists {count} episodes but {len(rows)} were read")
+        if scan.indexed:
+            if scan.damaged_chunks:
+                notes.append(
+                    f"{f.name}: {scan.damaged_chunks} damaged chunk(s) skipped [{scan.error}]; "
+                    f"recovered {len(rows)} episodes ({span})"
+                )
+            elif scan.expected is not None and scan.expected != len(rows) + scan.bad_messages:
+                notes.append(f"{f.name}: its index lists {scan.expected} episodes but {len(rows)} were read")
         else:
             what = "damaged at its end" if scan.complete else "incomplete (writer interrupted, or a damaged chunk)"
             notes.append(
@@ -926,7 +1074,6 @@ def read_log(run_dir: str | Path) -> LogData:
             )
         if scan.bad_messages:
             notes.append(f"{f.name}: skipped {scan.bad_messages} undecodable /episode messages")
-        indexed.append(ok_index)
         c = _config_of(scan)
         if c is not None:
             if cfg is None:
@@ -992,7 +1139,6 @@ def read_log(run_dir: str | Path) -> LogData:
         wall_duration=wall if known else None,
         progress=progress,
         _file_of=rows["file"].copy(),
-        _indexed=indexed,
     )
 
 

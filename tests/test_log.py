@@ -278,19 +278,26 @@ def test_log_cut_at_arbitrary_bytes_reads_up_to_last_whole_chunk(tmp_path):
     assert {0, 100, 600} <= seen and len(seen) >= 4  # the cuts hit several chunk counts
 
 
-def test_corrupt_chunk_stops_with_a_note(tmp_path):
+def test_corrupt_chunk_is_skipped_with_an_index_and_ends_the_stream_without(tmp_path):
     write_synthetic(tmp_path / "a", [synthetic_batch(100, k * 100) for k in range(4)], flush_every=100)
     (src,) = log_files(tmp_path / "a")
     ends = _chunk_ends(src)
+    assert [n for _, n in ends[:4]] == [100, 100, 100, 100]
     buf = bytearray(src.read_bytes())
     mid = (ends[1][0] + ends[2][0]) // 2  # inside the third chunk's compressed data
     buf[mid : mid + 16] = b"\xff" * 16
-    d = tmp_path / "b"
-    d.mkdir()
-    (d / "log-0000.mcap").write_bytes(bytes(buf))
-    log = read_log(d)
-    assert len(log) == ends[0][1] + ends[1][1]
-    assert log.notes
+    for name, data in (("indexed", bytes(buf)), ("no_footer", bytes(buf[: ends[3][0] + 10]))):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "log-0000.mcap").write_bytes(data)
+        log = read_log(d)
+        if name == "indexed":  # the index locates the chunks after the damaged one
+            assert log.index.tolist() == [*range(200), *range(300, 400)]
+            assert any("1 damaged chunk(s) skipped" in n for n in log.notes)
+            assert any("100 episodes missing" in n and "200..299" in n for n in log.notes)
+        else:  # streaming cannot trust what follows
+            assert log.index.tolist() == list(range(200))
+            assert any("recovered 200 episodes" in n for n in log.notes)
 
 
 def test_garbage_file_raises_pathplan_error(tmp_path):
@@ -391,3 +398,34 @@ def test_writer_thread_error_reaches_the_caller(tmp_path, monkeypatch):
     log.write(synthetic_batch(5, 0))
     with pytest.raises(PathplanError, match="writing the log failed.*No space left"):
         log.close()
+
+
+def test_fast_decode_equals_protobuf_decode(tmp_path, monkeypatch):
+    import pathplan_cli.log as logmod
+
+    write_synthetic(tmp_path, [synthetic_batch(300, 0), synthetic_batch(50, 300)])
+    fast = read_log(tmp_path)
+    monkeypatch.setattr(logmod, "FAST_DECODE", False)
+    slow = read_log(tmp_path)
+    for name in (
+        "index",
+        "steps",
+        "arrived",
+        "arrival_time",
+        "n_collisions",
+        "min_clearance",
+        "R",
+        "R_time",
+        "R_dist",
+        "b_before",
+        "b_after",
+        "eligibility",
+    ):
+        assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
+    # a message from another protobuf writer (no fixed-width head) takes the protobuf path
+    b = synthetic_batch(3, 0)
+    foreign = schema.encode_reference(b, 1)
+    scan = logmod._Scan(tmp_path)
+    monkeypatch.setattr(logmod, "FAST_DECODE", True)
+    rows = logmod._decode_episodes(foreign + b"\x00", [(0, len(foreign))], 0, scan)
+    assert rows["index"].tolist() == [1] and rows["R"].tolist() == [b.R[1]] and scan.bad_messages == 0
