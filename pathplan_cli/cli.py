@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 import signal
 import sys
 from collections.abc import Callable
@@ -420,6 +421,51 @@ def evaluate(
     t.add_row("collision rate", *[f"{rows[n]['stochastic']['collision_rate']:.3f}" for n in columns])
     t.add_row("arrival rate", *[f"{rows[n]['stochastic']['arrival_rate']:.3f}" for n in columns])
     t.add_row("mean arrival time", *[_fmt(rows[n]["stochastic"]["mean_arrival_time"]) for n in columns])
+    out.print(t)
+
+# -------------------------------------------------------------------------- bench
+@app.command()
+@reports
+def bench(
+    world: WorldArg = DEFAULT_WORLD,
+    experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
+    episodes: Annotated[int, typer.Option("--episodes", "-n", help="Episodes per timed repeat of the loop.")] = 20_000,
+    repeats: Annotated[int, typer.Option("--repeats", "-r", help="Timed repeats (the best is reported).")] = 5,
+    pipeline: Annotated[
+        int, typer.Option("--pipeline", help="Episodes of a full `learn` run (loop + MCAP log + checkpoints); 0 = skip.")
+    ] = 100_000,
+    as_json: JsonOpt = False,
+) -> None:
+    """Speed of the compiled learning loop and of a full learning run with its log."""
+    from pathplan_cli.bench import bench_learn, bench_pipeline
+
+    if episodes < 1 or repeats < 1 or pipeline < 0:
+        raise PathplanError("--episodes and --repeats must be >= 1, --pipeline >= 0")
+    w, e = _load(world, experiment)
+    with err.status("timing the compiled loop ..."):
+        loop = bench_learn(w, e, episodes, repeats)
+    full = None
+    if pipeline:
+        with err.status(f"timing a {pipeline:,}-episode learning run with its MCAP log ..."):
+            full = bench_pipeline(w, e, pipeline)
+    if as_json:
+        sys.stdout.write(json.dumps({"loop": loop, "pipeline": full}) + "\n")
+        return
+    t = Table(title=f"bench: {w.name} (K = {loop['K']} candidates, {loop['mean_steps']:.1f} steps/episode)")
+    t.add_column("")
+    t.add_column("value", justify="right")
+    t.add_column("target", justify="right")
+    t.add_row("loop: episodes/s (best of %d x %s)" % (repeats, f"{episodes:,}"), f"{loop['episodes_per_s']:,.0f}", "")
+    t.add_row("loop: µs per step", f"{loop['us_per_step']:.2f}", "")
+    t.add_row("loop: ns per candidate per step", f"{loop['ns_per_candidate_step']:.2f}", "≤ 4")
+    t.add_row("loop: projected 10^6 episodes", f"{loop['projected_s_1e6']:.1f} s", "")
+    if full is not None:
+        t.add_section()
+        t.add_row(f"learn + log: {full['episodes']:,} episodes", f"{full['wall_s']:.2f} s", "")
+        t.add_row("learn + log: episodes/s", f"{full['episodes_per_s']:,.0f}", "")
+        t.add_row("learn + log: projected 10^6 episodes", f"{full['projected_s_1e6']:.1f} s", "≤ 60 s")
+        t.add_row("log: bytes per episode", f"{full['bytes_per_episode']:.0f}", "")
+    t.caption = f"load average at start: {loop['load_avg']}; {os.cpu_count()} cores"
     out.print(t)
 
 
