@@ -423,6 +423,88 @@ def evaluate(
     t.add_row("mean arrival time", *[_fmt(rows[n]["stochastic"]["mean_arrival_time"]) for n in columns])
     out.print(t)
 
+
+# --------------------------------------------------------------------------- plot
+@app.command()
+@reports
+def plot(
+    run_dir: RunArg,
+    window: Annotated[int, typer.Option("--window", help="Episodes per averaging window of Fig. 3.")] = 10_000,
+) -> None:
+    """The paper's Figs. 3-6 as PNGs in the run directory, drawn from the log alone."""
+    from pathplan_cli.plots import plot_run
+
+    if window < 1:
+        raise PathplanError("--window must be >= 1")
+    for f in plot_run(run_dir, window):
+        out.print(str(f))
+
+
+# ------------------------------------------------------------------------- replay
+@app.command()
+@reports
+def replay(
+    run_dir: RunArg,
+    episode: Annotated[int | None, typer.Option("--episode", "-k", help="Show this episode in full.")] = None,
+    gif: Annotated[Path | None, typer.Option("--gif", help="Animate the episode (default: the last) to a GIF.")] = None,
+    export_csv: Annotated[Path | None, typer.Option("--export-csv", help="Write per-episode scalars to CSV.")] = None,
+    window: Annotated[int, typer.Option("--window", help="Episodes per window of the summary.")] = 10_000,
+    as_json: JsonOpt = False,
+) -> None:
+    """Read a run's MCAP log: a summary, one episode, a GIF of it, or a CSV."""
+    from pathplan_cli import replay as rp
+    from pathplan_cli.log import read_log
+
+    log = read_log(run_dir)
+    for note in log.notes:
+        err.print(f"[yellow]note:[/] {note}")
+    summ = rp.summary(log, window, points=30)
+    k = episode if episode is not None else (summ["last"] if gif is not None else None)
+    ep = log.episode(k) if k is not None else None
+    if gif is not None:
+        rp.episode_gif(log, k, gif)
+    if export_csv is not None:
+        rp.export_csv(log, export_csv)
+    if as_json:
+        sys.stdout.write(json.dumps({"summary": summ, "episode": ep}) + "\n")
+        return
+    t = Table(title=f"replay: {run_dir}", show_header=False)
+    t.add_column(style="bold")
+    t.add_column()
+    t.add_row("world / experiment", f"{summ['world']} / {summ['experiment']}")
+    t.add_row(
+        "episodes", f"{summ['episodes']:,}" + (f" ({summ['first']:,} .. {summ['last']:,})" if summ["episodes"] else "")
+    )
+    t.add_row("files", ", ".join(Path(f).name for f in summ["files"]))
+    if summ["wall_duration"]:
+        t.add_row("duration", f"{summ['wall_duration']:.1f} s")
+    if summ["episodes"]:
+        w = summ["window"]
+        t.add_row(f"mean R, first / last {w:,}", f"{summ['first_window_R']:.3f} / {summ['last_window_R']:.3f}")
+        t.add_row(f"R per {summ['curve_window']:,} episodes", rp.sparkline(summ["curve"], 0.0, 10.0) + "  (0..10)")
+        t.add_row("b initial -> final", f"{_vec(summ['b_initial'])} -> {_vec(np.round(summ['b_final'], 5))}")
+        t.add_row(
+            f"last {w:,}: arrival / collision rate",
+            f"{summ['last_window_arrival_rate']:.3f} / {summ['last_window_collision_rate']:.3f}",
+        )
+    if gif is not None:
+        t.add_row("gif", f"{gif} (episode {k})")
+    if export_csv is not None:
+        t.add_row("csv", str(export_csv))
+    out.print(t)
+    if ep is not None:
+        e = Table(title=f"episode {k}", show_header=False)
+        e.add_column(style="bold")
+        e.add_column()
+        e.add_row("arrived", f"yes, at t = {ep['arrival_time']}" if ep["arrived"] else "no (timeout)")
+        e.add_row("collisions", ", ".join(f"t = {c}" for c in ep["collision_steps"]) or "none")
+        e.add_row("min clearance", f"{ep['min_clearance']:.2f}")
+        e.add_row("R (R_time, R_dist)", f"{ep['R']:.3f} ({ep['R_time']:.3f}, {ep['R_dist']:.3f})")
+        e.add_row("b before -> after", f"{_vec(np.round(ep['b_before'], 5))} -> {_vec(np.round(ep['b_after'], 5))}")
+        e.add_row("path", " ".join(_pt(p) for p in ep["trajectory"]))
+        out.print(e)
+
+
 # -------------------------------------------------------------------------- bench
 @app.command()
 @reports
@@ -432,7 +514,8 @@ def bench(
     episodes: Annotated[int, typer.Option("--episodes", "-n", help="Episodes per timed repeat of the loop.")] = 20_000,
     repeats: Annotated[int, typer.Option("--repeats", "-r", help="Timed repeats (the best is reported).")] = 5,
     pipeline: Annotated[
-        int, typer.Option("--pipeline", help="Episodes of a full `learn` run (loop + MCAP log + checkpoints); 0 = skip.")
+        int,
+        typer.Option("--pipeline", help="Episodes of a full `learn` run (loop + MCAP log + checkpoints); 0 = skip."),
     ] = 100_000,
     as_json: JsonOpt = False,
 ) -> None:
@@ -455,7 +538,7 @@ def bench(
     t.add_column("")
     t.add_column("value", justify="right")
     t.add_column("target", justify="right")
-    t.add_row("loop: episodes/s (best of %d x %s)" % (repeats, f"{episodes:,}"), f"{loop['episodes_per_s']:,.0f}", "")
+    t.add_row(f"loop: episodes/s (best of {repeats} x {episodes:,})", f"{loop['episodes_per_s']:,.0f}", "")
     t.add_row("loop: µs per step", f"{loop['us_per_step']:.2f}", "")
     t.add_row("loop: ns per candidate per step", f"{loop['ns_per_candidate_step']:.2f}", "≤ 4")
     t.add_row("loop: projected 10^6 episodes", f"{loop['projected_s_1e6']:.1f} s", "")
