@@ -784,13 +784,12 @@ def _summary(fh):
         return None, None
 
 
-def _chunks(fh, scan: _Scan, channels: dict[int, str], t_range: tuple[int, int] | None = None):
+def _chunks(fh, scan: _Scan, channels: dict[int, str], use_index: bool = True):
     """Chunk records of a file, located by its index when it has one, else by streaming
     from the start; stops (streaming) or skips (indexed) at damage, noting it in ``scan``.
-    ``channels`` (id -> topic) is filled from the summary or from the records met.
-    ``t_range``: only chunks whose time range meets ``[t0, t1]``."""
+    ``channels`` (id -> topic) is filled from the summary or from the records met."""
     size = os.fstat(fh.fileno()).st_size
-    reader, summ = _summary(fh)
+    reader, summ = _summary(fh) if use_index else (None, None)
     if summ is not None:
         scan.indexed = scan.complete = True
         channels.update({c.id: c.topic for c in summ.channels.values()})
@@ -804,8 +803,6 @@ def _chunks(fh, scan: _Scan, channels: dict[int, str], t_range: tuple[int, int] 
         except Exception:  # noqa: BLE001 - metadata is a fallback only
             pass
         for ci in sorted(summ.chunk_indexes, key=lambda c: c.chunk_start_offset):
-            if t_range is not None and (ci.message_end_time < t_range[0] or ci.message_start_time > t_range[1]):
-                continue
             try:
                 fh.seek(ci.chunk_start_offset)
                 head = fh.read(9)
@@ -820,8 +817,7 @@ def _chunks(fh, scan: _Scan, channels: dict[int, str], t_range: tuple[int, int] 
     try:
         for rec in StreamReader(fh, emit_chunks=True, record_size_limit=max(size, 1 << 16)).records:
             if isinstance(rec, Chunk):
-                if t_range is None or not (rec.message_end_time < t_range[0] or rec.message_start_time > t_range[1]):
-                    yield rec
+                yield rec
             elif isinstance(rec, Channel):
                 channels[rec.id] = rec.topic
             elif isinstance(rec, Metadata) and rec.name == "pathplan" and scan.metadata is None:
@@ -947,13 +943,23 @@ def _decode_episodes(data: bytes, spans: list[tuple[int, int]], fid: int, scan: 
 
 
 def _scan_file(path: Path, fid: int) -> tuple[_Scan, np.ndarray]:
-    """Every ``/episode`` scalar row of one file, plus its config, progress and state."""
+    """Every ``/episode`` scalar row of one file, plus its config, progress and state.
+    If the index led to damaged chunks, a streaming pass is tried too; the better one wins."""
+    scan, rows = _scan_pass(path, fid, True)
+    if scan.indexed and scan.damaged_chunks:
+        scan2, rows2 = _scan_pass(path, fid, False)
+        if len(rows2) > len(rows):
+            return scan2, rows2
+    return scan, rows
+
+
+def _scan_pass(path: Path, fid: int, use_index: bool) -> tuple[_Scan, np.ndarray]:
     scan = _Scan(path)
     parts = []
     channels: dict[int, str] = {}
     try:
         with open(path, "rb") as fh:
-            for chunk in _chunks(fh, scan, channels):
+            for chunk in _chunks(fh, scan, channels, use_index):
                 try:
                     data = _decompress(chunk)
                     spans = []
@@ -989,13 +995,20 @@ def _json(data: bytes) -> dict | None:
 
 
 def _find_episode(path: Path, k: int) -> bytes | None:
-    """Wire bytes of episode ``k`` from one file; only chunks whose time range holds it are opened."""
+    """Wire bytes of episode ``k`` from one file; only chunks whose time range holds it are
+    opened. Located through the index, else (no index, or a damaged one) by streaming."""
+    return _find_in(path, k, True) or _find_in(path, k, False)
+
+
+def _find_in(path: Path, k: int, use_index: bool) -> bytes | None:
     t = log_time(k)
     scan = _Scan(path)
     channels: dict[int, str] = {}
     try:
         with open(path, "rb") as fh:
-            for chunk in _chunks(fh, scan, channels, (t, t)):
+            for chunk in _chunks(fh, scan, channels, use_index):
+                if TOPIC_EPISODE in channels.values() and not (chunk.message_start_time <= t <= chunk.message_end_time):
+                    continue  # (a streamed file declares its channels inside its first chunk)
                 try:
                     data = _decompress(chunk)
                     for topic, tm, a, b in _messages(data, channels):
@@ -1066,6 +1079,10 @@ def read_log(run_dir: str | Path) -> LogData:
                 )
             elif scan.expected is not None and scan.expected != len(rows) + scan.bad_messages:
                 notes.append(f"{f.name}: its index lists {scan.expected} episodes but {len(rows)} were read")
+        elif scan.complete and scan.error is None:
+            notes.append(
+                f"{f.name}: its index is unusable; read from the start: recovered {len(rows)} episodes ({span})"
+            )
         else:
             what = "damaged at its end" if scan.complete else "incomplete (writer interrupted, or a damaged chunk)"
             notes.append(

@@ -237,7 +237,8 @@ def _chunk_ends(path: Path) -> list[tuple[int, int]]:
 def test_log_cut_at_arbitrary_bytes_reads_up_to_last_whole_chunk(tmp_path):
     full = tmp_path / "full"
     # 100-episode batches, flushed every 100 episodes: chunks of distinct time ranges
-    write_synthetic(full, [synthetic_batch(100, k * 100) for k in range(6)], flush_every=100)
+    batches = [synthetic_batch(100, k * 100) for k in range(6)]
+    write_synthetic(full, batches, flush_every=100)
     (src,) = log_files(full)
     data = src.read_bytes()
     ends = _chunk_ends(src)
@@ -274,6 +275,9 @@ def test_log_cut_at_arbitrary_bytes_reads_up_to_last_whole_chunk(tmp_path):
         assert len(log) == expected, cut
         seen.add(expected)
         assert log.index.tolist() == list(range(expected))
+        if expected:  # a full episode from a file without an index
+            k = int(rng.integers(0, expected))
+            assert log.episode(k) == batches[k // 100].episode(k % 100)
         assert any("log-0000.mcap" in n and f"recovered {expected} episodes" in n for n in log.notes), log.notes
     assert {0, 100, 600} <= seen and len(seen) >= 4  # the cuts hit several chunk counts
 
