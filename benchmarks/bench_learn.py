@@ -21,6 +21,7 @@ ROWS = [
     ("median_episodes_per_s", "episodes / s (median)", "{:,.0f}"),
     ("us_per_step", "us / step", "{:.3f}"),
     ("ns_per_candidate_step", "ns / candidate / step", "{:.3f}"),
+    ("cpu_ns_per_candidate_step", "ns / candidate / step (CPU time)", "{:.3f}"),
     ("projected_s_1e6", "projected s for 10^6 episodes", "{:.1f}"),
     ("table_cells", "table cells", "{:,}"),
     ("compile_s", "first call (compile/cache) s", "{:.2f}"),

@@ -26,7 +26,9 @@ def bench_learn(world: World, experiment: Experiment, episodes: int, repeats: in
     Returns a JSON-ready dict: ``episodes_per_s``, ``us_per_step``,
     ``ns_per_candidate_step`` (best repeat), ``median_episodes_per_s``,
     ``mean_steps`` per episode, ``K`` candidates, ``projected_s_1e6`` (seconds
-    for 10^6 episodes at the best rate), ``table_cells``, ``compile_s`` (first
+    for 10^6 episodes at the best rate), ``cpu_ns_per_candidate_step`` (the
+    same on this thread's CPU time: what the kernel costs when other processes
+    share the cores), ``table_cells``, ``compile_s`` (first
     call, including a cache load), ``episodes``, ``repeats``, ``load_avg``
     (1-minute load average at the start, ``None`` where unavailable).
     """
@@ -48,13 +50,14 @@ def bench_learn(world: World, experiment: Experiment, episodes: int, repeats: in
         load = os.getloadavg()[0]
     except OSError:
         load = None
-    times, steps = [], []
+    times, cpu, steps = [], [], []
     for _ in range(repeats):
         state = LearnerState.start(experiment)
         uniforms = state.rng.random((episodes, scene.max_steps))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         runner(scene, experiment, state, uniforms, out)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
         steps.append(int(out.steps[: out.n].sum()))
     best = int(np.argmin(times))
     dt, n_steps = times[best], max(steps[best], 1)
@@ -70,6 +73,7 @@ def bench_learn(world: World, experiment: Experiment, episodes: int, repeats: in
         "us_per_step": dt / n_steps * 1e6,
         "ns_per_candidate_step": dt / (n_steps * K) * 1e9,
         "projected_s_1e6": dt / episodes * 1e6,
+        "cpu_ns_per_candidate_step": min(cpu) / (n_steps * K) * 1e9,
         "table_cells": runner.table_cells,
         "tabulate_s": tabulate_s,
         "compile_s": compile_s,

@@ -55,10 +55,10 @@ from pathplan_cli.records import EpisodeBatch
 MAX_TABLE_CELLS = 50_000_000
 """Largest lattice table (cells) :func:`make_runner` builds (two float64 tables: 800 MB)."""
 
-EXP_CUT = 50.0
+EXP_CUT = 40.0
 """Candidates with ``(E_v - min E_v)/T > EXP_CUT`` get weight 0 and no ``exp``: their
-weights, < e^-50 = 2e-22 each against the best one's 1, cannot move the sum (>= 1)
-of at most ~10^4 of them by half an ulp."""
+weights are < e^-40 = 4e-18 each against the best one's 1, so all K = 709 of
+fig1 together move the sum of weights (>= 1) by < 3e-15 relative."""
 
 LANES = 8
 """Lanes of the minimum over candidates (one AVX-512 register of float64)."""
@@ -232,6 +232,14 @@ def _lookup(dg_tab, ec_tab, nx, ny, jx, jy, x, y, gx, gy, D_clsn):
 
 
 @njit(cache=True, nogil=True)
+def dist_at(dist_tab, nx, ny, jx, jy):
+    """Tabulated ``Dist`` at lattice point ``(jx, jy)``; 0 off the table (outside the arena)."""
+    if 0 <= jx < nx and 0 <= jy < ny:
+        return dist_tab[jx * ny + jy]
+    return 0.0
+
+
+@njit(cache=True, nogil=True)
 def _terms_slow(dg_tab, ec_tab, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, b0, b1, b2,
                 cix, ciy, cvx, cvy, Eg, Es, Ec, Ev):  # fmt: skip
     """Terms and E_v candidate by candidate, for a window that leaves the table."""
@@ -265,19 +273,22 @@ def _min_lanes(Ev):
 
 
 @njit(cache=True, nogil=True)
-def _survivors(Ev, K, m, dcut, ks):
-    """Indices ``k`` (ascending) with ``Ev[k] - m <= dcut`` into ``ks``; returns their number."""
+def _survivors(Ev, K, m, dcut, ks, d):
+    """Indices ``k`` (ascending) with ``d = Ev[k] - m <= dcut`` into ``ks``, their ``d`` into
+    ``d``; returns their number (branch-free: every slot is written, the count decides)."""
     cnt = np.uint64(0)
     for k in range(np.uint64(K)):
+        dk = Ev[k] - m
         ks[cnt] = k
-        cnt += np.uint64(Ev[k] - m <= dcut)
+        d[cnt] = dk
+        cnt += np.uint64(dk <= dcut)
     return np.int64(cnt)
 
 
 @njit(cache=True, nogil=True)
-def _survivor_terms(ks, cnt, fast, dg_tab, ec_tab, base, off, dgr, pvx, pvy, cvx, cvy, Eg, Es, Ec, Ev, m, T,
-                    cg, cs, cc, y):  # fmt: skip
-    """Terms (cg, cs, cc) and exponents ``y = (E_v - m)/T`` of the survivors, compacted.
+def _survivor_terms(ks, cnt, fast, dg_tab, ec_tab, base, off, dgr, pvx, pvy, cvx, cvy, Eg, Es, Ec,
+                    cg, cs, cc, d):  # fmt: skip
+    """Terms (cg, cs, cc) of the survivors, compacted; ``d`` padded with +inf.
 
     ``fast``: recompute the terms from the table window (the same arithmetic as
     :func:`_energy_window`, so the same values); otherwise copy them from Eg, Es, Ec.
@@ -293,49 +304,42 @@ def _survivor_terms(ks, cnt, fast, dg_tab, ec_tab, base, off, dgr, pvx, pvy, cvx
             cg[j] = abs(g) * g
             cs[j] = dx * dx + dy * dy
             cc[j] = ec_tab[p]
-            y[j] = (Ev[k] - m) / T
     else:
         for j in range(np.uint64(cnt)):
             k = ks[j]
             cg[j] = Eg[k]
             cs[j] = Es[k]
             cc[j] = Ec[k]
-            y[j] = (Ev[k] - m) / T
     for j in range(cnt, cnt + 4):  # pad to a whole block of 4 for _sums
         cg[j] = 0.0
         cs[j] = 0.0
         cc[j] = 0.0
-        y[j] = np.inf
+        d[j] = np.inf
 
 
 @njit(cache=True, nogil=True)
-def _weights(y, n, w, wbits, wscale):
-    """Unnormalised Boltzmann weights ``w = exp(-y)`` (Eq. 7) for ``y[:n]`` in ``[0, ~EXP_CUT]``;
-    0 where ``y`` is inf (padding).
+def _weights(d, inv_T, n, w, wbits, wscale):
+    """Unnormalised Boltzmann weights ``w = exp(-d/T)`` (Eq. 7) for ``d[:n] = E_v - min E_v``,
+    ``d/T`` in ``[0, ~EXP_CUT]``; 0 where ``d`` is inf (padding). ``d * (1/T)`` rather than
+    ``d / T``: at most 1 ulp in the exponent, < 5e-15 relative in ``w``.
 
     A branch-free exp that vectorises: ``exp(x) = 2^n exp(r)``, ``|r| <= ln2/2``,
-    degree-13 Taylor polynomial (truncation < 5e-18); ``2^n`` is built from its
+    degree-13 Taylor polynomial (truncation < 5e-18; ~2 ulp in all); ``2^n`` is built from its
     bits in ``wbits`` (int64) and read back through ``wscale`` (its float64 view).
     """
     for k in range(np.uint64(n)):
-        yk = y[k]
+        yk = d[k] * inv_T
         x = -min(yk, 2.0 * EXP_CUT)
         nf = np.floor(x * _LOG2E + 0.5)
         r = (x - nf * _LN2_HI) - nf * _LN2_LO
-        p = 1.0 / 6227020800.0
-        p = p * r + 1.0 / 479001600.0
-        p = p * r + 1.0 / 39916800.0
-        p = p * r + 1.0 / 3628800.0
-        p = p * r + 1.0 / 362880.0
-        p = p * r + 1.0 / 40320.0
-        p = p * r + 1.0 / 5040.0
-        p = p * r + 1.0 / 720.0
-        p = p * r + 1.0 / 120.0
-        p = p * r + 1.0 / 24.0
-        p = p * r + 1.0 / 6.0
-        p = p * r + 0.5
-        p = p * r + 1.0
-        p = p * r + 1.0
+        # exp(r) = sum_i r^i / i!, i <= 13, by Estrin's scheme (short dependency chains)
+        r2 = r * r
+        r4 = r2 * r2
+        q0 = (1.0 + r) + (1.0 / 2.0 + r * (1.0 / 6.0)) * r2
+        q1 = (1.0 / 24.0 + r * (1.0 / 120.0)) + (1.0 / 720.0 + r * (1.0 / 5040.0)) * r2
+        q2 = (1.0 / 40320.0 + r * (1.0 / 362880.0)) + (1.0 / 3628800.0 + r * (1.0 / 39916800.0)) * r2
+        q3 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0)
+        p = (q0 + q1 * r4) + (q2 + q3 * r4) * (r4 * r4)
         wbits[k] = (np.int64(nf) + 1023) << 52
         w[k] = p if yk <= 2.0 * EXP_CUT else 0.0
     for k in range(np.uint64(n)):
@@ -400,7 +404,7 @@ def _draw(w, blk, nb, n, target):
 # --------------------------------------------------------------------- the chunk
 @njit(cache=True, nogil=True)
 def learn_chunk(
-    dg_tab, ec_tab, nx, ny, sx, sy,
+    dg_tab, ec_tab, dist_tab, nx, ny, sx, sy,
     cand, cix, ciy, off, col_vx, col_h, col_k0, nv,
     W, H, rho, poly_x, poly_y, poly_off, circles,
     start, goal, v0, goal_radius, max_steps, D_clsn, dist_start,
@@ -432,12 +436,13 @@ def learn_chunk(
     cg = np.zeros(KP)
     cs = np.zeros(KP)
     cc = np.zeros(KP)
-    y = np.zeros(KP)
+    d = np.zeros(KP)
     w = np.zeros(KP)
     blk = np.zeros(KP // 4)
     gx = goal[0]
     gy = goal[1]
     dcut = EXP_CUT * T
+    inv_T = 1.0 / T
     episode = int(counters[0])
     baseline = counters[1]
     for e in range(uniforms.shape[0]):
@@ -470,11 +475,11 @@ def learn_chunk(
                 _terms_slow(dg_tab, ec_tab, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, b0, b1, b2,
                             cix, ciy, cvx, cvy, Eg, Es, Ec, Ev)  # fmt: skip
             m = _min_lanes(Ev)
-            n = _survivors(Ev, K, m, dcut, ks)
-            _survivor_terms(ks, n, fast, dg_tab, ec_tab, base, off, dgr, pvx, pvy, cvx, cvy, Eg, Es, Ec, Ev, m, T,
-                            cg, cs, cc, y)  # fmt: skip
+            n = _survivors(Ev, K, m, dcut, ks, d)
+            _survivor_terms(ks, n, fast, dg_tab, ec_tab, base, off, dgr, pvx, pvy, cvx, cvy, Eg, Es, Ec,
+                            cg, cs, cc, d)  # fmt: skip
             nb = (n + 3) // 4
-            _weights(y, 4 * nb, w, wbits, wscale)  # Eq. (7), unnormalised
+            _weights(d, inv_T, 4 * nb, w, wbits, wscale)  # Eq. (7), unnormalised
             total, sg, ss, sc = _sums(w, cg, cs, cc, nb, blk)
             j = _draw(w, blk, nb, n, u_row[t] * total)
             i = ks[j]
@@ -486,18 +491,25 @@ def learn_chunk(
             vy = cvy[i]
             nrx = rx + vx
             nry = ry + vy
-            seg = segment_clearance(rx, ry, nrx, nry, W, H, rho, poly_x, poly_y, poly_off, circles)
-            clearance = min(clearance, seg)
-            if seg <= 0.0:
-                o_coll[e, t] = True
+            # Dist is 1-Lipschitz, so the segment's clearance is at least
+            # min(Dist(r), Dist(r')) - |v|/2: when that already exceeds the path's
+            # clearance so far, the segment can neither collide nor lower d_min.
+            ixn = ix + cix[i]
+            iyn = iy + ciy[i]
+            bound = min(dist_at(dist_tab, nx, ny, ix, iy), dist_at(dist_tab, nx, ny, ixn, iyn))
+            bound -= 0.5 * math.sqrt(vx * vx + vy * vy) + 1e-9 * (1.0 + bound)
+            if not (bound > clearance and bound > 0.0):
+                seg = segment_clearance(rx, ry, nrx, nry, W, H, rho, poly_x, poly_y, poly_off, circles)
+                clearance = min(clearance, seg)
+                if seg <= 0.0:
+                    o_coll[e, t] = True
             o_vel[e, t, 0] = vx
             o_vel[e, t, 1] = vy
             t += 1
             o_pos[e, t, 0] = nrx
             o_pos[e, t, 1] = nry
             rx, ry = nrx, nry
-            ix += cix[i]
-            iy += ciy[i]
+            ix, iy = ixn, iyn
             pvx, pvy = vx, vy
             dgr, _ = _lookup(dg_tab, ec_tab, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn)
             arrived = dgr <= goal_radius
@@ -586,14 +598,17 @@ class ChunkRunner:
         ys = scene.start[1] + np.arange(ky_lo, ky_hi + 1) * s
         dg = np.empty((nx, ny))
         ec = np.empty((nx, ny))
+        dist = np.empty((nx, ny))
         rows = max(1, 200_000 // ny)
         for i in range(0, nx, rows):
             px, py = np.meshgrid(xs[i : i + rows], ys, indexing="ij")
             p = np.stack([px.ravel(), py.ravel()], axis=1)
             dg[i : i + rows] = np.hypot(*(scene.goal - p).T).reshape(px.shape)
-            ec[i : i + rows] = collision_term(geo.dist(p), scene.D_clsn, scene.L).reshape(px.shape)
+            dist[i : i + rows] = geo.dist(p).reshape(px.shape)
+            ec[i : i + rows] = collision_term(dist[i : i + rows].ravel(), scene.D_clsn, scene.L).reshape(px.shape)
         self.dg_tab = dg.ravel()
         self.ec_tab = ec.ravel()
+        self.dist_tab = dist.ravel()
         self.nx, self.ny, self.nv, self.step = nx, ny, nv, s
         self.start_cell = (-kx_lo, -ky_lo)
         self.dist_start = float(geo.dist(scene.start[None])[0])
@@ -649,7 +664,7 @@ class ChunkRunner:
         counters = np.array([state.episode, state.baseline], dtype=float)
         sx, sy = self.start_cell
         learn_chunk(
-            self.dg_tab, self.ec_tab, self.nx, self.ny, sx, sy,
+            self.dg_tab, self.ec_tab, self.dist_tab, self.nx, self.ny, sx, sy,
             self.cand, self.cix, self.ciy, self.off, self.col_vx, self.col_h, self.col_k0, self.nv,
             scene.geometry.width, scene.geometry.height, scene.geometry.robot_radius,
             self.poly_x, self.poly_y, self.poly_off, self.circles,

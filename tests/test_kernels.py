@@ -202,8 +202,8 @@ def test_compiled_exp_is_accurate():
     n = len(y)
     w = np.zeros(n)
     bits = np.zeros(n, np.int64)
-    kernels._weights(y, n, w, bits, bits.view(np.float64))
-    np.testing.assert_allclose(w[:-3], np.exp(-y[:-3]), rtol=4e-16, atol=0)
+    kernels._weights(y, 1.0, n, w, bits, bits.view(np.float64))
+    np.testing.assert_allclose(w[:-3], np.exp(-y[:-3]), rtol=1e-15, atol=0)
     assert (w[-3:] == 0).all()
 
 
