@@ -1,0 +1,136 @@
+"""`learn`, `--resume`, interruption, `evaluate --from`, `replay`, `bench` on tiny budgets."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from pathplan_cli.cli import app
+from pathplan_cli.log import read_log
+
+runner = CliRunner()
+
+SMALL = """
+name: small
+arena: {width: 60, height: 40}
+start: [8, 20]
+goal: [52, 20]
+goal_radius: 3
+candidates: {v_max: 4, step: 1}
+max_steps: 40
+obstacles:
+  - {type: polygon, vertices: [[28, 14], [34, 21], [27, 24]]}
+"""
+
+
+@pytest.fixture
+def world(tmp_path) -> Path:
+    f = tmp_path / "small.yaml"
+    f.write_text(SMALL)
+    return f
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def learn(world, out, n, *extra):
+    res = invoke("learn", world, "--episodes", n, "--out", out, "--quiet", "--no-plots", *extra)
+    assert res.exit_code == 0, res.output
+    return json.loads((out / "weights.json").read_text())
+
+
+def test_learn_writes_a_complete_run_directory(world, tmp_path):
+    out = tmp_path / "run"
+    res = invoke("learn", world, "--episodes", 3000, "--out", out, "--quiet")
+    assert res.exit_code == 0, res.output
+    for name in ("world.yaml", "experiment.yaml", "checkpoint.json", "weights.json", "fig3_reward.png"):
+        assert (out / name).is_file(), name
+    weights = json.loads((out / "weights.json").read_text())
+    assert weights["episodes"] == 3000 and weights["initial"] == [1.0, 1.0, 1.0]
+    log = read_log(out)
+    assert len(log) == 3000 and not log.notes
+    np.testing.assert_array_equal(log.index, np.arange(3000))
+    assert log.b_after[-1].tolist() == weights["final"]  # the log ends where the weights do
+    np.testing.assert_array_equal(log.b_before[1:], log.b_after[:-1])  # online rule: one update per episode
+
+
+def test_same_seed_same_weights_and_resume_is_bit_for_bit(world, tmp_path):
+    whole = learn(world, tmp_path / "a", 4000)
+    again = learn(world, tmp_path / "b", 4000)
+    assert whole["final"] == again["final"]
+    learn(world, tmp_path / "c", 1500)
+    res = invoke("learn", "--resume", tmp_path / "c", "--episodes", 4000, "--quiet", "--no-plots")
+    assert res.exit_code == 0, res.output
+    resumed = json.loads((tmp_path / "c" / "weights.json").read_text())
+    assert resumed["final"] == whole["final"] and resumed["episodes"] == 4000
+    log = read_log(tmp_path / "c")
+    assert len(log.files) == 2 and len(log) == 4000
+    other = learn(world, tmp_path / "d", 4000, "--seed", 1)
+    assert other["final"] != whole["final"]
+
+
+def test_sigint_stops_cleanly_and_resume_matches_an_uninterrupted_run(world, tmp_path):
+    out = tmp_path / "int"
+    cmd = [sys.executable, "-m", "pathplan_cli", "learn", str(world), "-n", "1000000", "--out", str(out), "-q", "--no-plots"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    while not (out / "log-0000.mcap").exists() and time.time() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.5)  # the loop is running now
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr.decode()
+    done = json.loads((out / "weights.json").read_text())["episodes"]
+    assert 0 < done < 1_000_000, "the run should have been stopped part-way"
+    assert len(read_log(out)) == done  # nothing the checkpoint counts is missing from the log
+    target = done + 2000
+    res = invoke("learn", "--resume", out, "--episodes", target, "--quiet", "--no-plots")
+    assert res.exit_code == 0, res.output
+    full = learn(world, tmp_path / "full", target)
+    assert json.loads((out / "weights.json").read_text())["final"] == full["final"]
+    assert len(read_log(out)) == target
+
+
+def test_evaluate_from_a_run_shows_initial_and_learned(world, tmp_path):
+    learn(world, tmp_path / "r", 2000)
+    res = invoke("evaluate", "--from", tmp_path / "r", "--episodes", 500, "--json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert doc["initial"]["weights"] == [1.0, 1.0, 1.0]
+    assert doc["learned"]["weights"] == json.loads((tmp_path / "r" / "weights.json").read_text())["final"]
+    for side in ("initial", "learned"):
+        st = doc[side]["stochastic"]
+        assert st["episodes"] == 500
+        assert 0 <= st["collision_rate"] <= 1 and 0 <= st["arrival_rate"] <= 1
+        assert st["R"]["mean"] == pytest.approx(0.5 * st["R_time"]["mean"] + 0.5 * st["R_dist"]["mean"])
+    assert invoke("evaluate", "--from", tmp_path / "r", "--episodes", 100).exit_code == 0
+
+
+def test_replay_reads_back_one_episode_and_exports(world, tmp_path):
+    learn(world, tmp_path / "r", 1000)
+    csv = tmp_path / "e.csv"
+    res = invoke("replay", tmp_path / "r", "--episode", 7, "--export-csv", csv, "--json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert doc["summary"]["episodes"] == 1000
+    ep = doc["episode"]
+    assert ep["index"] == 7 and len(ep["trajectory"]) == len(ep["velocities"]) + 1
+    assert len(csv.read_text().splitlines()) == 1001
+    assert invoke("replay", tmp_path / "r", "--episode", 5000).exit_code == 2
+    assert invoke("replay", tmp_path / "nothing").exit_code == 2
+
+
+def test_bench_reports_its_numbers(world):
+    res = invoke("bench", world, "--episodes", 200, "--repeats", 2, "--pipeline", 2000, "--json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert doc["loop"]["ns_per_candidate_step"] > 0 and doc["loop"]["K"] == 49
+    assert doc["pipeline"]["episodes"] == 2000 and doc["pipeline"]["projected_s_1e6"] > 0
