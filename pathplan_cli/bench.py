@@ -3,13 +3,17 @@
 :func:`bench_learn` warms the kernel up (compile or cache load excluded), then
 times ``repeats`` chunks of ``episodes`` learning episodes, each from the
 experiment's initial state, and reports the best repeat (least disturbed by
-other load) and the median. No printing: the CLI and ``benchmarks/`` format it.
+other load) and the median. :func:`bench_pipeline` times a whole learning run
+(loop, MCAP log, checkpoints) in a temporary run directory. No printing: the
+CLI and ``benchmarks/`` format the numbers.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -78,4 +82,35 @@ def bench_learn(world: World, experiment: Experiment, episodes: int, repeats: in
         "tabulate_s": tabulate_s,
         "compile_s": compile_s,
         "load_avg": load,
+    }
+
+
+def bench_pipeline(world: World, experiment: Experiment, episodes: int) -> dict:
+    """Time :func:`pathplan_cli.training.train` for ``episodes`` episodes in a temporary
+    run directory (compile excluded: the kernel is warmed up first).
+
+    Returns ``episodes``, ``wall_s``, ``episodes_per_s``, ``projected_s_1e6`` and
+    ``bytes_per_episode`` (MCAP log size / episodes).
+    """
+    from pathplan_cli import config, training
+    from pathplan_cli.log import log_files
+
+    if episodes <= 0:
+        raise ValueError("episodes must be positive")
+    exp = config.with_overrides(experiment, episodes=episodes)
+    scene = Scene.build(world, exp)
+    warm = LearnerState.start(exp)
+    make_runner(scene, exp)(scene, exp, warm, warm.rng.random((1, scene.max_steps)), EpisodeBatch.empty(1, scene.max_steps))
+    with tempfile.TemporaryDirectory(prefix="pathplan-bench-") as tmp:
+        run_dir = training.start(world, exp, out_dir=Path(tmp) / "run")
+        summary = training.train(run_dir)
+        size = sum(f.stat().st_size for f in log_files(run_dir))
+    wall = max(summary.wall_seconds, 1e-9)
+    n = summary.new_episodes
+    return {
+        "episodes": n,
+        "wall_s": wall,
+        "episodes_per_s": n / wall,
+        "projected_s_1e6": wall / max(n, 1) * 1e6,
+        "bytes_per_episode": size / max(n, 1),
     }
