@@ -13,8 +13,8 @@ with ``k`` in Z^2 (``r_{t+1} = r_t + v``, ``v`` in ``s*Z^2``). When ``s`` and
 float64, so ``Dist`` and ``|goal - p|`` can be tabulated once per scene, with
 the very NumPy functions the reference calls, on the lattice covering the arena
 plus a margin of ``v_max`` (so every candidate from a position inside the
-arena is in the table). The table stores ``E_clsn`` (Eq. 5) rather than
-``Dist``. A lattice point outside the arena has ``Dist = 0``, i.e. ``E_clsn =
+arena is in the table). The tables hold ``|goal - p|``, ``E_clsn`` (Eq. 5)
+and ``Dist`` (for the chosen segment's clearance bound). A lattice point outside the arena has ``Dist = 0``, i.e. ``E_clsn =
 D_clsn``; a position off the table (the robot left the arena, which happens
 only when ``b3 <= 0``) is handled per candidate, with ``E_clsn = D_clsn`` and
 the goal distance computed on the fly (``math.hypot``, the same libm routine
@@ -22,22 +22,38 @@ as ``np.hypot``). A non-dyadic lattice or a table above :data:`MAX_TABLE_CELLS`
 cells raises :class:`~pathplan_cli.errors.PathplanError`: use the reference
 runner (``learn.reference_chunk``) for such worlds.
 
+A step (:func:`learn_chunk`): ``E_v`` of all K candidates from the table window
+(contiguous per column of ``vx``), its minimum, the *survivors* (``(E_v -
+min)/T <= EXP_CUT``), their terms and weights, sums over them, the draw, the
+chosen segment's clearance. Only about a quarter of fig1's candidates survive.
+
 Deviations from the reference, all at the level of floating-point rounding:
 
-* ``exp`` is a compiled polynomial (Cody-Waite reduction, degree-13 Taylor,
-  about 1 ulp) that vectorises; NumPy's own ``exp`` is also not libm's on
-  AVX-512 machines. Weights with exponent below ``-EXP_CUT`` (< 1e-304 of the
-  best candidate's weight 1) are set to exactly 0.
-* Sums over candidates (``sum w``, ``sum w E_k``) run in 8 lanes, not in
-  NumPy's order; the inverse-CDF draw walks block sums of 8, then the block.
+* ``exp`` is a compiled polynomial (Cody-Waite reduction, degree-13 Taylor by
+  Estrin's scheme, ~2 ulp) that vectorises, on ``d * (1/T)`` rather than
+  ``d / T`` (NumPy's own ``exp`` is not libm's on AVX-512 machines either).
+  Candidates with exponent above ``EXP_CUT`` = 40 get weight 0 without an
+  ``exp`` (< 4e-18 of the best candidate's weight 1, which is in the sum).
+* Sums over candidates (``sum w``, ``sum w E_k``) run in 4 lanes, not in
+  NumPy's order; the inverse-CDF draw walks sums of blocks of 4, then the block.
 * ``<E_k> = (sum_v w E_k) / sum_v w`` instead of ``(w / sum w) @ E`` (BLAS).
+* Segment clearance takes the nearest (point, segment) pair on squared
+  distances and one ``hypot`` per obstacle (the reference: ``hypot`` of every
+  pair, then the minimum), and is skipped when the Lipschitz bound
+  ``min(Dist(r), Dist(r')) - |v|/2`` proves the step can neither collide nor
+  lower ``d_min`` (that skip changes no result).
 
-So the weights, eligibilities and ``b`` agree with the reference to ~1e-15
-relative, and a sampled action can differ only when ``u * total`` falls within
-a few ulps of a cumulative-weight boundary (probability ~1e-15 per step). The
-decisions themselves (``E_v``, its minimum, the comparison with ``u * total``,
-collisions) use no fast-math and no FMA contraction, and ``E_v`` is formed in
-the order of :func:`~pathplan_cli.objective.energy`.
+So weights, eligibilities and ``b`` agree with the reference to ~1e-14
+relative, rewards and clearances to ~1e-15, and a sampled action can differ
+only when ``u * total`` falls within ~1e-15 relative of a cumulative-weight
+boundary. The decisions themselves (``E_v``, its minimum, the comparison with
+``u * total``, collisions) use no fast-math and no FMA contraction, and
+``E_v`` is formed in the order of :func:`~pathplan_cli.objective.energy`:
+trajectories, steps, collisions and arrivals agree exactly in the tests
+(``tests/test_kernels.py``).
+
+Speed (fig1 draft, K = 709, ~19 steps/episode): about 3.7 ns per candidate per
+step of CPU time; see ``benchmarks/bench_learn.py``.
 """
 
 from __future__ import annotations
@@ -53,7 +69,8 @@ from pathplan_cli.objective import Scene, collision_term
 from pathplan_cli.records import EpisodeBatch
 
 MAX_TABLE_CELLS = 50_000_000
-"""Largest lattice table (cells) :func:`make_runner` builds (two float64 tables: 800 MB)."""
+"""Largest lattice table (cells) :func:`make_runner` builds: three float64 tables, 1.2 GB at the limit
+(fig1: 53,361 cells, 1.3 MB)."""
 
 EXP_CUT = 40.0
 """Candidates with ``(E_v - min E_v)/T > EXP_CUT`` get weight 0 and no ``exp``: their
@@ -416,7 +433,7 @@ def learn_chunk(
     """Run ``len(uniforms)`` episodes of :func:`pathplan_cli.learn.reference_chunk`.
 
     Tables (``nx * ny`` cells, flat, lattice point ``(ix, iy)`` at ``ix * ny + iy``):
-    ``dg_tab`` goal distance, ``ec_tab`` E_clsn; ``(sx, sy)`` the start's cell.
+    ``dg_tab`` goal distance, ``ec_tab`` E_clsn, ``dist_tab`` Dist; ``(sx, sy)`` the start's cell.
     Candidates: ``cand`` (K, 2) velocities, ``cix, ciy`` (K,) in lattice steps, ``off`` (K,)
     table offsets from the window's corner cell ``(ix - nv, iy)``,
     columns ``col_vx, col_h, col_k0`` (vx, half-height, first k) of half-width ``nv``.
