@@ -76,6 +76,10 @@ def start(world: World, experiment: Experiment, out_dir: Path | None = None, roo
             raise PathplanError(f"{run_dir}: already holds a run; use --resume {run_dir} to continue it")
         run_dir.mkdir(parents=True, exist_ok=True)
     runs.save_inputs(run_dir, world, experiment)
+    # A checkpoint at episode 0, so a run killed before its first periodic one can be resumed.
+    state = LearnerState.start(experiment)
+    runs.save_checkpoint(run_dir, state)
+    runs.save_weights(run_dir, list(experiment.objective.weights), state, 0.0)
     return run_dir
 
 
@@ -112,16 +116,16 @@ def train(
     A stop request ends the run at the next chunk; everything done is kept.
     """
     from pathplan_cli.kernels import make_runner
-    from pathplan_cli.log import RunLog
+    from pathplan_cli.log import RunLog, log_files
 
     world, exp = runs.load_inputs(run_dir)
     if episodes is not None:
         exp = config.with_overrides(exp, episodes=episodes)
         runs.save_inputs(run_dir, world, exp)
-    resuming = (run_dir / "checkpoint.json").exists()
-    state = runs.load_checkpoint(run_dir) if resuming else LearnerState.start(exp)
-    before = runs.load_weights(run_dir) if resuming else {}
-    initial = list(before.get("initial", exp.objective.weights))
+    state = runs.load_checkpoint(run_dir)
+    resuming = state.episode > 0
+    before = runs.load_weights(run_dir)
+    initial = list(before["initial"])
     wall_before = float(before.get("wall_seconds") or 0.0)
     total = exp.learning.episodes
     if total % exp.learning.batch:
@@ -141,7 +145,9 @@ def train(
     collisions = 0
     t0 = time.perf_counter()
 
-    with RunLog(run_dir, world, exp, path_every=path_every, append=resuming) as log:
+    # Append to what is there: a resumed run, or one restarted after dying before its
+    # first checkpoint (the reader keeps the later copy of an episode logged twice).
+    with RunLog(run_dir, world, exp, path_every=path_every, append=bool(log_files(run_dir))) as log:
 
         def on_chunk(batch: EpisodeBatch, st: LearnerState) -> None:
             nonlocal last_ckpt, collisions
@@ -164,12 +170,19 @@ def train(
                 rate = (st.episode - start_episode) / max(time.perf_counter() - t0, 1e-9)
                 on_progress(st, total, rate, window.mean())
 
+        failed = True
         try:
             run(scene, exp, state, total, runner=runner, on_chunk=on_chunk, should_stop=should_stop)
+            failed = False
         finally:
-            log.flush()
-            runs.save_checkpoint(run_dir, state)
-            runs.save_weights(run_dir, initial, state, wall_before + time.perf_counter() - t0)
+            try:
+                log.flush()  # before the checkpoint: the log holds every episode it counts
+            except PathplanError:
+                if not failed:
+                    raise  # otherwise keep the first error, not this consequence of it
+            finally:
+                runs.save_checkpoint(run_dir, state)
+                runs.save_weights(run_dir, initial, state, wall_before + time.perf_counter() - t0)
 
     return RunSummary(
         run_dir=run_dir,

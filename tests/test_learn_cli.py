@@ -99,6 +99,28 @@ def test_sigint_stops_cleanly_and_resume_matches_an_uninterrupted_run(world, tmp
     assert len(read_log(out)) == target
 
 
+def test_sigkill_before_the_first_checkpoint_can_be_resumed(world, tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "pathplan_cli", "learn", str(world), "-n", "1000000", "--out", str(out), "-q"]
+    proc = subprocess.Popen(cmd + ["--checkpoint-every", "10000000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    while not (out / "log-0000.mcap").exists() and time.time() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.7)
+    proc.kill()
+    proc.wait(timeout=30)
+    assert json.loads((out / "checkpoint.json").read_text())["episode"] == 0
+    logged = len(read_log(out))  # what the killed writer had flushed, recovered without an index
+    target = logged + 2000
+    res = invoke("learn", "--resume", out, "--episodes", target, "--quiet", "--no-plots")
+    assert res.exit_code == 0, res.output
+    full = learn(world, tmp_path / "full", target)
+    assert json.loads((out / "weights.json").read_text())["final"] == full["final"]
+    log = read_log(out)
+    assert len(log) == target
+    np.testing.assert_array_equal(log.b_after[-1], full["final"])
+
+
 def test_evaluate_from_a_run_shows_initial_and_learned(world, tmp_path):
     learn(world, tmp_path / "r", 2000)
     res = invoke("evaluate", "--from", tmp_path / "r", "--episodes", 500, "--json")
