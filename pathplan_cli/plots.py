@@ -173,19 +173,33 @@ def plot_rewards(logs: Sequence[LogData], path_png: str | Path, window: int = 10
     return _save(fig, Path(path_png))
 
 
-def plot_weights(log: LogData, path_png: str | Path, max_points: int = 2000) -> Path:
-    """Fig. 4: ``b1``, ``b2``, ``b3`` after each episode (thinned to ``max_points``)."""
-    _need_episodes(log)
-    step = max(1, int(np.ceil(len(log) / max_points)))
-    sel = np.r_[np.arange(0, len(log), step), len(log) - 1]
+def plot_weights(logs: LogData | Sequence[LogData], path_png: str | Path, max_points: int = 2000) -> Path:
+    """Fig. 4: ``b1``, ``b2``, ``b3`` after each episode (thinned to ``max_points``).
+
+    Several logs (one per seed) are drawn in the same colours, the first solid."""
+    logs = [logs] if isinstance(logs, LogData) else list(logs)
+    for log in logs:
+        _need_episodes(log)
     fig, ax = plt.subplots(figsize=FIGSIZE)
-    x = np.r_[log.index[0], log.index[sel] + 1]  # b after episode k = b before episode k+1
-    for k, (label, color) in enumerate(zip(TERM_LABELS, ("tab:blue", "tab:green", "tab:red"))):
-        y = np.r_[log.b_before[0, k], log.b_after[sel, k]]
-        ax.plot(x, y, "-", color=color, lw=1.5, label=label)
-    if (log.b_after < 0).any():
+    for j, log in enumerate(logs):
+        step = max(1, int(np.ceil(len(log) / max_points)))
+        sel = np.r_[np.arange(0, len(log), step), len(log) - 1]
+        x = np.r_[log.index[0], log.index[sel] + 1]  # b after episode k = b before episode k+1
+        for k, (label, color) in enumerate(zip(TERM_LABELS, ("tab:blue", "tab:green", "tab:red"))):
+            y = np.r_[log.b_before[0, k], log.b_after[sel, k]]
+            ax.plot(
+                x,
+                y,
+                "-",
+                color=color,
+                lw=1.5 if j == 0 else 0.8,
+                alpha=1.0 if j == 0 else 0.5,
+                label=label if j == 0 else None,
+            )
+    if any((log.b_after < 0).any() for log in logs):
         ax.axhline(0.0, color="0.5", lw=0.8, ls=":")  # b3 < 0 turns D_clsn attractive (MODEL.md)
-    ax.set_title(f"Weights over learning ({log.world.name}, {len(log):,} episodes)", fontsize=10)
+    seeds = f", {len(logs)} runs (first solid)" if len(logs) > 1 else ""
+    ax.set_title(f"Weights over learning ({logs[0].world.name}, {len(logs[0]):,} episodes{seeds})", fontsize=10)
     ax.set_xlabel("episode")
     ax.set_ylabel("weight")
     ax.grid(alpha=0.3)

@@ -41,6 +41,7 @@ class SeedResult:
     seed: int
     run_dir: Path
     episodes: int
+    window: int
     wall_seconds: float | None
     initial: list[float]
     final: list[float]
@@ -81,7 +82,9 @@ def _det(scene: Scene, exp: Experiment, b) -> dict:
     }
 
 
-def prepare(world: World, experiment: Experiment, seeds: list[int], out: Path, episodes: int | None = None) -> list[Path]:
+def prepare(
+    world: World, experiment: Experiment, seeds: list[int], out: Path, episodes: int | None = None
+) -> list[Path]:
     """One run directory per seed under ``out`` (kept if it already exists: resumed or skipped)."""
     dirs = []
     for s in seeds:
@@ -109,6 +112,7 @@ def summarise(run_dir: Path, window: int) -> SeedResult:
         seed=exp.learning.seed,
         run_dir=run_dir,
         episodes=int(len(log.R)),
+        window=w,
         wall_seconds=weights.get("wall_seconds"),
         initial=weights["initial"],
         final=weights["final"],
@@ -159,20 +163,41 @@ def table(results: list[SeedResult], bench_seconds: float | None = None, machine
     n = len(results)
     seeds = ", ".join(str(r.seed) for r in results)
     walls = [r.wall_seconds for r in results if r.wall_seconds is not None]
+    w = results[0].window
     rows = [
-        ("mean R, first 10,000 episodes", "4.35", _ms([r.first["R"] for r in results])),
-        ("mean R, last 10,000 episodes", "8.17", _ms([r.last["R"] for r in results])),
-        ("R_time, first → last", "(not given; \"almost no change\")", f"{_ms([r.first['R_time'] for r in results])} → {_ms([r.last['R_time'] for r in results])}"),
-        ("R_dist, first → last", "(not given; \"the increase comes from R_dist\")", f"{_ms([r.first['R_dist'] for r in results])} → {_ms([r.last['R_dist'] for r in results])}"),
+        (f"mean R, first {w:,} episodes", "4.35", _ms([r.first["R"] for r in results])),
+        (f"mean R, last {w:,} episodes", "8.17", _ms([r.last["R"] for r in results])),
+        (
+            "R_time, first → last",
+            '(not given; "almost no change")',
+            f"{_ms([r.first['R_time'] for r in results])} → {_ms([r.last['R_time'] for r in results])}",
+        ),
+        (
+            "R_dist, first → last",
+            '(not given; "the increase comes from R_dist")',
+            f"{_ms([r.first['R_dist'] for r in results])} → {_ms([r.last['R_dist'] for r in results])}",
+        ),
         ("final b1", "(Fig. 4, lost)", _ms([r.final[0] for r in results], 3)),
         ("final b2", "(Fig. 4, lost)", _ms([r.final[1] for r in results], 3)),
-        ("final b3", "(Fig. 4, lost; \"grew gradually\")", _ms([r.final[2] for r in results], 3)),
-        ("collision of the unlearned deterministic path", "t = 15", "t = " + _times(results, "det_before", "collision_steps")),
+        ("final b3", '(Fig. 4, lost; "grew gradually")', _ms([r.final[2] for r in results], 3)),
+        (
+            "collision of the unlearned deterministic path",
+            "t = 15",
+            "t = " + _times(results, "det_before", "collision_steps"),
+        ),
         ("collisions of the learned deterministic path", "none", _times(results, "det_after", "collision_steps")),
-        ("arrival time, unlearned → learned", "(not given; \"without delaying\")", f"{_times(results, 'det_before', 'arrival_time')} → {_times(results, 'det_after', 'arrival_time')}"),
+        (
+            "arrival time, unlearned → learned",
+            '(not given; "without delaying")',
+            f"{_times(results, 'det_before', 'arrival_time')} → {_times(results, 'det_after', 'arrival_time')}",
+        ),
     ]
     if walls:
-        rows.append(("wall time for 10^6 episodes", PAPER["wall_time"], f"{_ms(walls, 0)} s per run ({machine})"))
+        n_ep = results[0].episodes
+        label = "wall time for 10^6 episodes" if n_ep == 1_000_000 else f"wall time for {n_ep:,} episodes"
+        paper = PAPER["wall_time"] + (" for 10^6" if n_ep != 1_000_000 else "")
+        per_run = f"{_ms(walls, 1)} s per run, two runs at a time ({machine})"
+        rows.append((label, paper, per_run))
     if bench_seconds is not None:
         rows.append(("projected by `pathplan bench`", "", f"{bench_seconds:.0f} s"))
     lines = [

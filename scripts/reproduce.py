@@ -1,0 +1,100 @@
+"""Reproduce the paper's Sect. 4 and write the comparison into docs/ and the README.
+
+    python scripts/reproduce.py --seeds 0 1 2            (what `make reproduce` runs)
+
+One run of the paper's experiment per seed (10^6 episodes each unless
+--episodes says otherwise) under --out, two at a time on this machine's
+cores; an interrupted reproduction continues where it stopped when run again.
+Then Figs. 3-6 (Fig. 3 with the mean +- sd band over seeds) go to --docs, the
+table to docs/reproduction.md and between the README's reproduce markers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pathplan_cli import config, plots, reproduce
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.log import read_log
+
+
+def machine() -> str:
+    model = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import os
+
+    return f"{os.cpu_count()} cores, {model or platform.processor() or platform.machine()}, Python {platform.python_version()}"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--world", default="worlds/fig1.yaml")
+    ap.add_argument("--experiment", default="experiments/paper.yaml")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--episodes", type=int, default=None, help="per seed (default: the experiment's)")
+    ap.add_argument("--window", type=int, default=10_000)
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--out", type=Path, default=Path("runs/reproduce"))
+    ap.add_argument("--docs", type=Path, default=Path("docs"))
+    ap.add_argument("--readme", default="README.md", help="README to update ('' = none)")
+
+    args = ap.parse_args()
+    try:
+        world = config.load_world(args.world)
+        exp = config.load_experiment(args.experiment)
+        print(f"reproducing on {world.name}: seeds {args.seeds}, runs under {args.out} ...", flush=True)
+        results = reproduce.reproduce(
+            world, exp, args.seeds, args.out, episodes=args.episodes, window=args.window, workers=args.workers
+        )
+        docs = args.docs
+        docs.mkdir(parents=True, exist_ok=True)
+        logs = [read_log(r.run_dir) for r in results]
+        plots.plot_rewards(logs, docs / "fig3_reward.png", args.window)
+        plots.plot_weights(logs, docs / "fig4_weights.png")
+        first = results[0]
+        for name, b, what in (
+            ("fig5_path_initial.png", first.initial, "initial"),
+            ("fig6_path_learned.png", first.final, "learned"),
+        ):
+            ep = plots.deterministic_path(logs[0], b)
+            bs = ", ".join(f"{v:.4g}" for v in b)
+            plots.plot_episode(
+                world, ep, docs / name, f"Deterministic path, {what} weights b = ({bs}), seed {first.seed}"
+            )
+    except PathplanError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    text = reproduce.table(results, machine=machine())
+    (docs / "reproduction.md").write_text(
+        "# Reproduction of the paper's Sect. 4\n\n"
+        f"Made by `python scripts/reproduce.py --seeds {' '.join(map(str, args.seeds))}`"
+        f" ({results[0].episodes:,} episodes per seed, windows of {args.window:,}) on {machine()}.\n\n" + text
+    )
+    if args.readme:
+        readme = Path(args.readme).read_text()
+        block = f"<!-- reproduce:begin -->\n{text}<!-- reproduce:end -->"
+        new, n = re.subn(r"<!-- reproduce:begin -->.*?<!-- reproduce:end -->", lambda m: block, readme, flags=re.S)
+        if n:
+            Path(args.readme).write_text(new)
+    print(text)
+    ok = all(all(r.criteria().values()) for r in results)
+    print("all four criteria met for every seed" if ok else "some criteria are not met (see the table)")
+    print(f"figures and table in {docs}/")
+    return 0
+
+
+if __name__ == "__main__":
+    np.set_printoptions(precision=4)
+    sys.exit(main())
