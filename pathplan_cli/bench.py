@@ -100,7 +100,9 @@ def bench_pipeline(world: World, experiment: Experiment, episodes: int) -> dict:
     exp = config.with_overrides(experiment, episodes=episodes)
     scene = Scene.build(world, exp)
     warm = LearnerState.start(exp)
-    make_runner(scene, exp)(scene, exp, warm, warm.rng.random((1, scene.max_steps)), EpisodeBatch.empty(1, scene.max_steps))
+    make_runner(scene, exp)(
+        scene, exp, warm, warm.rng.random((1, scene.max_steps)), EpisodeBatch.empty(1, scene.max_steps)
+    )
     with tempfile.TemporaryDirectory(prefix="pathplan-bench-") as tmp:
         run_dir = training.start(world, exp, out_dir=Path(tmp) / "run")
         summary = training.train(run_dir)

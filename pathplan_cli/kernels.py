@@ -649,7 +649,9 @@ class ChunkRunner:
         self.poly_x = np.ascontiguousarray(allv[:, 0], dtype=float)
         self.poly_y = np.ascontiguousarray(allv[:, 1], dtype=float)
         self.circles = np.ascontiguousarray(geo.circles, dtype=float).reshape(-1, 3)
-        self.off = ((self.cix + nv) * ny + self.ciy).astype(np.uint64)  # table offset of candidate k from the window's corner
+        self.off = ((self.cix + nv) * ny + self.ciy).astype(
+            np.uint64
+        )  # table offset of candidate k from the window's corner
         K = len(self.cand)
         kp = -(-K // LANES) * LANES + 4
         self.wbits = np.zeros(kp, np.int64)
@@ -659,9 +661,7 @@ class ChunkRunner:
     def table_cells(self) -> int:
         return self.nx * self.ny
 
-    def __call__(
-        self, scene: Scene, experiment: Experiment, state, uniforms: np.ndarray, out: EpisodeBatch
-    ) -> None:
+    def __call__(self, scene: Scene, experiment: Experiment, state, uniforms: np.ndarray, out: EpisodeBatch) -> None:
         if scene is not self.scene:
             raise PathplanError("fast path: this runner was tabulated for another scene; call make_runner again")
         uniforms = np.ascontiguousarray(uniforms, dtype=float)

@@ -188,7 +188,9 @@ def test_segment_clearance_matches_geometry():
     want = geo.segment_clearance(a, b)
     got = np.array(
         [
-            kernels.segment_clearance(*p, *q, geo.width, geo.height, geo.robot_radius, r.poly_x, r.poly_y, r.poly_off, r.circles)
+            kernels.segment_clearance(
+                *p, *q, geo.width, geo.height, geo.robot_radius, r.poly_x, r.poly_y, r.poly_off, r.circles
+            )
             for p, q in zip(a, b, strict=True)
         ]
     )
