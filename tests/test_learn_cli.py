@@ -1,7 +1,6 @@
 """`learn`, `--resume`, interruption, `evaluate --from`, `replay`, `bench` on tiny budgets."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -79,7 +78,19 @@ def test_same_seed_same_weights_and_resume_is_bit_for_bit(world, tmp_path):
 
 def test_sigint_stops_cleanly_and_resume_matches_an_uninterrupted_run(world, tmp_path):
     out = tmp_path / "int"
-    cmd = [sys.executable, "-m", "pathplan_cli", "learn", str(world), "-n", "1000000", "--out", str(out), "-q", "--no-plots"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "pathplan_cli",
+        "learn",
+        str(world),
+        "-n",
+        "1000000",
+        "--out",
+        str(out),
+        "-q",
+        "--no-plots",
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.time() + 120
     while not (out / "log-0000.mcap").exists() and time.time() < deadline:
