@@ -52,8 +52,10 @@ boundary. The decisions themselves (``E_v``, its minimum, the comparison with
 trajectories, steps, collisions and arrivals agree exactly in the tests
 (``tests/test_kernels.py``).
 
-Speed (fig1 draft, K = 709, ~19 steps/episode): about 3.7 ns per candidate per
-step of CPU time; see ``benchmarks/bench_learn.py``.
+Speed (fig1 draft, K = 709, 2-core VM shared with other jobs): 3.7 ns per
+candidate per step of CPU time over the first episodes; 4.65 ns over a whole
+10^6-episode run (58.6 s CPU), where learning shrinks b2 and so widens the
+policy: more survivors. See ``benchmarks/bench_learn.py``.
 """
 
 from __future__ import annotations
