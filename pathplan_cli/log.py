@@ -1,4 +1,4 @@
-"""Episode records <-> MCAP: the run log (docs/LOG_SCHEMA.md).
+"""Episode records <-> MCAP: the run log (README.md, "The run log").
 
 A learning run writes ``log-NNNN.mcap`` files into its run directory; a resumed
 run adds the next file. Each file is self-contained and opens in Foxglove:

@@ -1,6 +1,6 @@
 """The ``pathplan.Episode`` protobuf schema, built in Python (no ``protoc``), and a fast encoder.
 
-One ``/episode`` message per learning episode (docs/LOG_SCHEMA.md lists every
+One ``/episode`` message per learning episode (README.md, "The run log", lists every
 field and its unit). The schema is declared here with ``descriptor_pb2`` and
 turned into a message class with ``message_factory``; MCAP stores it as a
 serialised ``FileDescriptorSet``, which is what Foxglove decodes.
