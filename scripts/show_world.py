@@ -1,0 +1,69 @@
+"""Plot a world, its deterministic paths (initial and given weights) and a few stochastic paths.
+
+.venv/bin/python scripts/show_world.py worlds/fig1.yaml out.png [--weights b1,b2,b3] [--n 30]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import worldsim as ws  # noqa: E402
+
+from pathplan_cli.config import Circle, Polygon, Rectangle, load_experiment, load_world  # noqa: E402
+from pathplan_cli.episode import rollout  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("world")
+    ap.add_argument("out")
+    ap.add_argument("--experiment", default="experiments/paper.yaml")
+    ap.add_argument("--weights", default=None, help="learned weights b1,b2,b3 to draw as well")
+    ap.add_argument("--n", type=int, default=20, help="stochastic paths at b=(1,1,1)")
+    a = ap.parse_args()
+    world, exp = load_world(a.world), load_experiment(a.experiment)
+    tab = ws.Tables(world, exp)
+    fig, ax = plt.subplots(figsize=(7, 7 * world.arena.height / world.arena.width))
+    ax.add_patch(plt.Rectangle((0, 0), world.arena.width, world.arena.height, fill=False, lw=2))
+    for ob in world.obstacles:
+        if isinstance(ob, Rectangle):
+            ax.add_patch(plt.Polygon(ob.vertices(), color="0.5"))
+        elif isinstance(ob, Polygon):
+            ax.add_patch(plt.Polygon(ob.vertices, color="0.5"))
+        elif isinstance(ob, Circle):
+            ax.add_patch(plt.Circle(ob.center, ob.radius, color="0.5"))
+    rng = np.random.default_rng(0)
+    for _ in range(a.n):
+        ep = rollout(tab.scene, np.ones(3), exp.policy.temperature, exp.reward, rng.random(tab.max_steps))
+        ax.plot(*ep.positions.T, color="tab:blue", alpha=0.25, lw=0.8)
+    d = ws.deterministic(tab, exp.objective.weights)
+    ax.plot(*d["path"].T, "o-", color="tab:red", ms=3, label=f"det b0: N={d['arrival']} coll={d['collisions']}")
+    if a.weights:
+        b = [float(x) for x in a.weights.split(",")]
+        d2 = ws.deterministic(tab, b)
+        ax.plot(
+            *d2["path"].T,
+            "s-",
+            color="tab:green",
+            ms=3,
+            label=f"det {a.weights}: N={d2['arrival']} coll={d2['collisions']} clr={d2['clearance']:.1f}",
+        )
+    ax.add_patch(plt.Circle(world.goal, world.goal_radius, fill=False, color="k"))
+    ax.set_xlim(0, world.arena.width)
+    ax.set_ylim(0, world.arena.height)
+    ax.set_aspect("equal")
+    ax.legend(fontsize=7, loc="lower right")
+    fig.savefig(a.out, dpi=90)
+
+
+if __name__ == "__main__":
+    main()
