@@ -24,6 +24,10 @@ from pathplan_cli.objective import Scene
 from pathplan_cli.records import EpisodeBatch
 
 
+EPISODES_PER_FILE = 250_000
+"""A long run's log is split into files of this many episodes (~60 MB each)."""
+
+
 class Window:
     """Running mean of the last ``size`` values in a ring buffer (flat memory)."""
 
@@ -147,7 +151,8 @@ def train(
 
     # Append to what is there: a resumed run, or one restarted after dying before its
     # first checkpoint (the reader keeps the later copy of an episode logged twice).
-    with RunLog(run_dir, world, exp, path_every=path_every, append=bool(log_files(run_dir))) as log:
+    files = {"episodes_per_file": EPISODES_PER_FILE, "append": bool(log_files(run_dir))}
+    with RunLog(run_dir, world, exp, path_every=path_every, **files) as log:
 
         def on_chunk(batch: EpisodeBatch, st: LearnerState) -> None:
             nonlocal last_ckpt, collisions

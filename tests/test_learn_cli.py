@@ -132,6 +132,13 @@ def test_sigkill_before_the_first_checkpoint_can_be_resumed(world, tmp_path):
     np.testing.assert_array_equal(log.b_after[-1], full["final"])
 
 
+def test_a_negative_b3_is_reported(world, tmp_path):
+    res = invoke("learn", world, "-n", 1000, "--weights", "1,1,-0.01", "--out", tmp_path / "neg", "-q", "--no-plots")
+    assert res.exit_code == 0, res.output
+    assert "b3 = -0.01" in res.stderr and "D_clsn now attracts" in res.stderr  # as it happens
+    assert json.loads((tmp_path / "neg" / "weights.json").read_text())["final"] == [1.0, 1.0, -0.01]  # dead: R = 0
+
+
 def test_evaluate_from_a_run_shows_initial_and_learned(world, tmp_path):
     learn(world, tmp_path / "r", 2000)
     res = invoke("evaluate", "--from", tmp_path / "r", "--episodes", 500, "--json")
