@@ -297,6 +297,8 @@ def learn(
         TextColumn("R̄(10k) {task.fields[rbar]}  b {task.fields[b]}"),
         console=err,
         disable=quiet,
+        redirect_stdout=False,
+        redirect_stderr=False,
     )
     with progress, _Stop() as stop:
         task = progress.add_task("learn", total=None, rate="-", rbar="-", b="-")

@@ -132,8 +132,9 @@ def test_sigkill_before_the_first_checkpoint_can_be_resumed(world, tmp_path):
     np.testing.assert_array_equal(log.b_after[-1], full["final"])
 
 
-def test_a_negative_b3_is_reported(world, tmp_path):
-    res = invoke("learn", world, "-n", 1000, "--weights", "1,1,-0.01", "--out", tmp_path / "neg", "-q", "--no-plots")
+def test_a_negative_b3_is_reported(tmp_path):
+    # On the bundled fig1 a robot attracted by D_clsn reaches a wall: R = 0, the run is dead.
+    res = invoke("learn", "-n", 1000, "--weights", "1,1,-0.01", "--out", tmp_path / "neg", "-q", "--no-plots")
     assert res.exit_code == 0, res.output
     assert "b3 = -0.01" in res.stderr and "D_clsn now attracts" in res.stderr  # as it happens
     assert json.loads((tmp_path / "neg" / "weights.json").read_text())["final"] == [1.0, 1.0, -0.01]  # dead: R = 0
