@@ -236,9 +236,19 @@ def test_fig1_says_it_is_a_reconstruction():
 
 
 def test_obstacle_types_are_parsed():
-    world = config.load_world("fig1")
-    kinds = {type(o) for o in world.obstacles}
-    assert kinds == {Rectangle, Circle, Polygon}
+    text = """
+arena: {width: 50, height: 50}
+start: [5, 5]
+goal: [45, 45]
+obstacles:
+  - {type: rectangle, min: [10, 10], max: [20, 15]}
+  - {type: circle, center: [30, 30], radius: 4}
+  - {type: polygon, vertices: [[35, 10], [45, 12], [38, 20]]}
+"""
+    world = config.parse(World, yaml.safe_load(text), "three.yaml")
+    assert [type(o) for o in world.obstacles] == [Rectangle, Circle, Polygon]
+    assert world.obstacles[0].vertices() == [(10, 10), (20, 10), (20, 15), (10, 15)]
+    assert world.obstacles[1].radius == 4 and world.obstacles[2].vertices[2] == (38, 20)
 
 
 # ---------------------------------------------------------------------- dump
