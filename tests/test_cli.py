@@ -115,3 +115,14 @@ def test_bad_experiment_and_bad_flags_exit_2(tmp_path):
     assert invoke("plan", "--temperature", "-1").exit_code == 2
     assert invoke("plan", "--deterministic", "--temperature", "3").exit_code == 2
     assert invoke("plan", tmp_path / "missing.yaml").exit_code == 2
+
+
+def test_plan_plot_writes_a_png_of_the_path(tmp_path):
+    png = tmp_path / "path.png"
+    res = invoke("plan", "--deterministic", "--plot", png)
+    assert res.exit_code == 0, res.output
+    from PIL import Image
+
+    with Image.open(png) as im:
+        assert im.format == "PNG" and im.size[0] >= 400 and im.size[1] >= 300
+        assert len(set(im.convert("L").getdata())) > 10  # something was drawn
