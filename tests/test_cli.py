@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -125,4 +126,4 @@ def test_plan_plot_writes_a_png_of_the_path(tmp_path):
 
     with Image.open(png) as im:
         assert im.format == "PNG" and im.size[0] >= 400 and im.size[1] >= 300
-        assert len(set(im.convert("L").getdata())) > 10  # something was drawn
+        assert len(np.unique(np.asarray(im.convert("L")))) > 10  # something was drawn
