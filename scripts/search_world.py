@@ -133,7 +133,10 @@ def perturb(p: dict, rng: np.random.Generator, sigma: float) -> dict:
     q["f"] = float(np.clip(q["f"] + sigma * rng.normal(0, 0.02), 0.4, 0.95))
     q["off"] = float(q["off"] + sigma * rng.normal(0, 2.0))
     q["ang"] = float(q["ang"] + sigma * rng.normal(0, 8.0))
-    q["slen"] = float(max(10.0, q["slen"] + sigma * rng.normal(0, 6.0)))
+    q["slen"] = 0.0 if q["slen"] == 0 else float(max(10.0, q["slen"] + sigma * rng.normal(0, 6.0)))
+    if q.get("move_goal"):
+        q["gx"] = int(np.clip(q["gx"] + round(sigma * rng.normal(0, 2.0)), 16, q["W"] - 16))
+        q["gy"] = int(np.clip(q["gy"] + round(sigma * rng.normal(0, 2.0)), 16, q["H"] - 16))
     q["swid"] = float(np.clip(q["swid"] + sigma * rng.normal(0, 2.0), 2.0, 30.0))
     q["boxes"] = [
         [
@@ -156,7 +159,10 @@ def det_dict(d: dict) -> dict:
     return {k: d[k] for k in ("arrival", "first_collision", "collisions", "clearance", "steps")}
 
 
-LEARNED_PROBE = [(1.06, 0.76, 1.47), (0.83, 0.88, 1.41), (1.19, 0.52, 1.55), (0.76, 0.65, 1.46), (1.0, 0.8, 1.5)]
+LEARNED_PROBE = [
+    (b1, b2, b3) for b1 in (0.8, 1.1, 1.4, 1.7) for b2 in (0.05, 0.25, 0.45, 0.8) for b3 in (1.4, 1.6, 1.8, 2.0)
+]
+"""Weights seen at the end of 10^5-10^6-episode runs on worlds of this family: criterion 4 is probed on all."""
 
 
 def quick(world: World, exp, n: int = 2000, seed: int = 12345) -> dict:
@@ -168,6 +174,7 @@ def quick(world: World, exp, n: int = 2000, seed: int = 12345) -> dict:
     probe = 0  # cheap criterion-4 probe: typical learned weights (from proxies) that pass
     for bl in LEARNED_PROBE:
         probe += int(sc.crit4(det0, ws.deterministic(tab, bl))["ok"])
+    probe = round(10 * probe / len(LEARNED_PROBE))  # 0..10
     g = (o["R"][:, None] * o["elig"]).mean(axis=0)
     ge = (o["R"][:, None] * o["elig"]).std(axis=0) / math.sqrt(n)
     return {
@@ -264,13 +271,13 @@ def print_quick_row(i, q, extra=""):
     print(
         f"{i:>5} {str(c1['first_collision']):>5} {str(c1['arrival']):>4} {c2['mean_R']:6.2f} {q['R_time']:5.2f} "
         f"{q['R_dist']:5.2f} {q['N']:5.1f} {q['coll_frac']:5.2f} "
-        f"{q['grad'][0]:+7.2f} {q['grad'][1]:+7.2f} {q['grad'][2]:+7.2f} {q['probe4']:>2} {q['rank']:6.2f} {extra}"
+        f"{q['grad'][0]:+7.2f} {q['grad'][1]:+7.2f} {q['grad'][2]:+7.2f} {q['probe4']:>3} {q['rank']:6.2f} {extra}"
     )
 
 
 QUICK_HEAD = (
     f"{'world':>5} {'coll':>5} {'arr':>4} {'R0':>6} {'Rt0':>5} {'Rd0':>5} {'N0':>5} {'pcol':>5} "
-    f"{'g1':>7} {'g2':>7} {'g3':>7} {'p4':>2} {'rank':>6}"
+    f"{'g1':>7} {'g2':>7} {'g3':>7} {'p4':>3} {'rank':>6}"
 )
 
 
@@ -371,7 +378,7 @@ def main() -> None:
             print(f"{i:>5} invalid: {str(err).splitlines()[0][:60]}")
             continue
         q = quick(world, exp, n=args.stoch)
-        score = q["rank"] + (0 if q["grad"][2] > 3 else 2) + (5 - q["probe4"]) * 0.5
+        score = q["rank"] + (0 if q["grad"][2] > 3 else 2) + (10 - q["probe4"]) * 0.3
         rows.append((score, i, p, wd, q))
         print_quick_row(i, q)
     rows.sort(key=lambda r: r[0])
