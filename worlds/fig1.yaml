@@ -18,20 +18,20 @@
 #
 # What it measures under experiments/paper.yaml (reproduce with
 #   .venv/bin/python scripts/search_world.py score worlds/fig1.yaml --episodes 1000000 --seeds 0,1,2):
-# collision at t = 15, arrival 21; mean R at b0 4.74 (R_time 7.26, R_dist 2.23);
-# after 10^6 episodes (seeds 0, 1, 2) mean R 9.22 / 9.25 / 9.24 per 10,000,
-# R_dist 2.2 -> 8.9, b3 2.02 / 2.13 / 2.04; learned paths collision-free, arrival 21.
+# collision at t = 15, arrival 21; mean R at b0 4.63 (R_time 7.21, R_dist 2.04);
+# after 10^6 episodes (seeds 0, 1, 2) mean R 9.25 / 9.28 / 9.25 per 10,000,
+# R_dist 2.0 -> 9.0, b3 2.10 / 2.14 / 1.96; learned paths collision-free, arrival 21.
 # Table and search: docs/world-search.md.
 name: fig1
 description: Reconstruction of the paper's lost Fig. 1 - a walled room with a disc and a box; the unlearned robot cuts the box's corner at time 15.
 arena: {width: 250, height: 250}
 start: [20, 20]
-goal: [227, 225]
-initial_velocity: [-2, 12]
-goal_radius: 1.8
+goal: [228, 226]
+initial_velocity: [-2, 11]
+goal_radius: 1.9
 robot_radius: 0
 candidates: {v_max: 15, step: 1}
 max_steps: 100
 obstacles:
-  - {type: rectangle, min: [153, 128], max: [208, 178]}
-  - {type: circle, center: [92, 145], radius: 14}
+  - {type: rectangle, min: [154, 129], max: [211, 177]}
+  - {type: circle, center: [90, 146], radius: 16}
