@@ -7,10 +7,14 @@ Criteria (pathplan_cli.worldscore), under experiments/paper.yaml:
      R_dist, b3 growing - for every seed;
   4. the learned deterministic path does not collide and arrives no later than at b0.
 
-    # score one world (full check: 10^6 episodes x 3 seeds, 2 workers)
+    # score one world (full check: 10^6 episodes x 3 seeds, 2 workers; ~50 s CPU per seed)
     .venv/bin/python scripts/search_world.py score worlds/fig1.yaml --episodes 1000000 --seeds 0,1,2 --workers 2
-    # random search of the parametrised family on criteria 1-2 (+ a gradient probe), then learning proxies
-    .venv/bin/python scripts/search_world.py search --n 300 --proxy 100000 --top 8 --out /tmp/worlds
+    # random search of the parametrised family on criteria 1-2 (+ gradient and criterion-4 probes),
+    # then learning proxies on the best
+    .venv/bin/python scripts/search_world.py search --n 400 --proxy 100000 --top 5 --out /tmp/worlds
+    # local search around a parameter file (the chain of docs/world-search.md)
+    .venv/bin/python scripts/search_world.py search --around scripts/world_search/stage5_around_s4-185.json \
+        --sigma 0.5 --n 300 --proxy 0 --out /tmp/worlds
 
 Runners: ``worldsim`` (scripts/worldsim.py, a lattice-tabulated numba copy of the rollout, checked
 against learn.reference_chunk), ``kernels`` (pathplan_cli.kernels.make_runner, the project's compiled
