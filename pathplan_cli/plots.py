@@ -137,14 +137,26 @@ def _need_episodes(log: LogData) -> None:
         raise PathplanError(f"{log.run_dir}: the log holds no episodes to plot")
 
 
-def plot_rewards(logs: Sequence[LogData], path_png: str | Path, window: int = 10_000) -> Path:
+def plot_rewards(
+    logs: Sequence[LogData],
+    path_png: str | Path,
+    window: int = 10_000,
+    *,
+    episodes: int | None = None,
+    marks: Sequence[tuple[float, float, str]] = (),
+) -> Path:
     """Fig. 3: window means of ``R``, ``R_time``, ``R_dist`` against episodes; with several
-    runs, the mean over runs and a +- 1 sd band (runs truncated to the shortest)."""
+    runs, the mean over runs and a +- 1 sd band (runs truncated to the shortest).
+
+    ``episodes``: draw only the first that many; ``marks``: reference points
+    ``(episode, R, label)`` (e.g. the paper's values), drawn as open symbols."""
     if not logs:
         raise PathplanError("plot_rewards: no runs given")
     for log in logs:
         _need_episodes(log)
     n = min(len(log) for log in logs)
+    if episodes is not None:
+        n = min(n, episodes)
     w = effective_window(n, window)
     fig, ax = plt.subplots(figsize=FIGSIZE)
     first = int(logs[0].index[0])
@@ -162,8 +174,11 @@ def plot_rewards(logs: Sequence[LogData], path_png: str | Path, window: int = 10
         if len(logs) > 1:
             sd = M.std(axis=0, ddof=1)
             ax.fill_between(x, mean - sd, mean + sd, color=color, alpha=0.2, lw=0)
+    for (mx, my, label), sym in zip(marks, "osD^v", strict=False):
+        ax.plot([mx], [my], sym, mfc="none", mec="crimson", ms=8, mew=1.5, label=label)
     runs = f"{len(logs)} runs, mean ± sd" if len(logs) > 1 else logs[0].world.name
-    ax.set_title(f"Reward, mean over each window of {w:,} episodes ({runs})", fontsize=10)
+    span = f", first {n:,} episodes" if episodes is not None else ""
+    ax.set_title(f"Reward, mean over each window of {w:,} episodes ({runs}{span})", fontsize=10)
     ax.set_xlabel("episode")
     ax.set_ylabel("reward [0-10]")
     ax.set_ylim(-0.3, 10.3)

@@ -6,9 +6,10 @@ paper reports (``shared/MODEL.md``, "What the paper reports"):
 
 1. the deterministic path at the initial weights collides at about t = 15
    (13-17) and arrives within about 20 steps;
-2. the mean R of the first window is close to the paper's 4.35 (within 0.6);
-3. the mean R of the last window is >= 8.0, most of the gain from R_dist,
-   with b3 growing over the run;
+2. the mean R of the stochastic policy at the initial weights (before any
+   learning) is close to the paper's 4.35 (within 0.6);
+3. the mean R of the last window is >= 8.0, most of the gain over (2) from
+   R_dist, with b3 growing over the run (end > midpoint > start);
 4. the deterministic path at the learned weights does not collide and arrives
    no later than at the initial weights.
 
@@ -24,7 +25,7 @@ import numpy as np
 
 from pathplan_cli import runs, training
 from pathplan_cli.config import Experiment, World
-from pathplan_cli.evaluate import deterministic
+from pathplan_cli.evaluate import deterministic, stochastic
 from pathplan_cli.objective import Scene
 from pathplan_cli.sweep import run_jobs
 
@@ -45,26 +46,27 @@ class SeedResult:
     wall_seconds: float | None
     initial: list[float]
     final: list[float]
-    first: dict[str, float]  # mean R, R_time, R_dist over the first window
+    before: dict[str, float]  # mean R, R_time, R_dist of the stochastic policy at the initial weights
+    first: dict[str, float]  # ... over the first window of learning
     last: dict[str, float]  # ... over the last window
-    b3_growth: float  # b3 at the end minus b3 at the start
+    b3: tuple[float, float, float]  # at the start, the midpoint and the end
     det_before: dict
     det_after: dict
 
     def criteria(self) -> dict[str, bool]:
         before, after = self.det_before, self.det_after
         first_coll = before["collision_steps"][0] if before["collision_steps"] else None
-        gain_R = self.last["R"] - self.first["R"]
-        gain_dist = 0.5 * (self.last["R_dist"] - self.first["R_dist"])  # c2 = 0.5: its share of R
+        gain_time = self.last["R_time"] - self.before["R_time"]
+        gain_dist = self.last["R_dist"] - self.before["R_dist"]  # c1 = c2: shares of R compare directly
         return {
             "1 collides at t=13-17, arrives <= ~20": first_coll is not None
             and 13 <= first_coll <= 17
             and before["arrival_time"] is not None
             and before["arrival_time"] <= 22,
-            "2 first-window R = 4.35 ± 0.6": abs(self.first["R"] - PAPER["R_before"]) <= 0.6,
+            "2 R at b0 = 4.35 ± 0.6": abs(self.before["R"] - PAPER["R_before"]) <= 0.6,
             "3 last-window R >= 8, gain mostly R_dist, b3 grows": self.last["R"] >= 8.0
-            and gain_dist > 0.5 * gain_R
-            and self.b3_growth > 0,
+            and gain_dist > gain_time
+            and self.b3[0] < self.b3[1] < self.b3[2],
             "4 learned path: no collision, no later": not after["collision_steps"]
             and after["arrival_time"] is not None
             and before["arrival_time"] is not None
@@ -97,8 +99,10 @@ def prepare(
     return dirs
 
 
-def summarise(run_dir: Path, window: int) -> SeedResult:
-    """Score one finished run from its log and its inputs."""
+def summarise(run_dir: Path, window: int, before_episodes: int = 10_000) -> SeedResult:
+    """Score one finished run from its log and its inputs; the policy at the
+    initial weights is evaluated afresh over ``before_episodes`` (no learning)."""
+    from pathplan_cli.kernels import make_runner
     from pathplan_cli.log import read_log
 
     world, exp = runs.load_inputs(run_dir)
@@ -108,6 +112,9 @@ def summarise(run_dir: Path, window: int) -> SeedResult:
     last = {k: float(getattr(log, k)[-w:].mean()) for k in ("R", "R_time", "R_dist")}
     weights = runs.load_weights(run_dir)
     scene = Scene.build(world, exp)
+    b0 = np.asarray(weights["initial"], float)
+    ev = stochastic(scene, exp, b0, before_episodes, exp.learning.seed, runner_factory=make_runner)
+    mid = len(log.b_after) // 2
     return SeedResult(
         seed=exp.learning.seed,
         run_dir=run_dir,
@@ -116,9 +123,10 @@ def summarise(run_dir: Path, window: int) -> SeedResult:
         wall_seconds=weights.get("wall_seconds"),
         initial=weights["initial"],
         final=weights["final"],
+        before={k: ev[k]["mean"] for k in ("R", "R_time", "R_dist")},
         first=first,
         last=last,
-        b3_growth=float(weights["final"][2] - weights["initial"][2]),
+        b3=(float(b0[2]), float(log.b_after[mid, 2]), float(weights["final"][2])),
         det_before=_det(scene, exp, weights["initial"]),
         det_after=_det(scene, exp, weights["final"]),
     )
@@ -158,28 +166,37 @@ def _times(results: list[SeedResult], key: str, field: str) -> str:
     return " / ".join(vals) if len(set(vals)) > 1 else vals[0]
 
 
-def table(results: list[SeedResult], bench_seconds: float | None = None, machine: str = "") -> str:
+def table(results: list[SeedResult], bench_seconds: float | None = None, machine: str = "", workers: int = 1) -> str:
     """Paper vs this project, as Markdown (mean ± sd over seeds; per-seed values joined by /)."""
     n = len(results)
     seeds = ", ".join(str(r.seed) for r in results)
     walls = [r.wall_seconds for r in results if r.wall_seconds is not None]
     w = results[0].window
     rows = [
-        (f"mean R, first {w:,} episodes", "4.35", _ms([r.first["R"] for r in results])),
+        (
+            "mean R before learning (stochastic policy at b = (1, 1, 1), 10,000 episodes)",
+            "4.35",
+            _ms([r.before["R"] for r in results]),
+        ),
+        (f"mean R, first {w:,} learning episodes", "(Fig. 3, lost)", _ms([r.first["R"] for r in results])),
         (f"mean R, last {w:,} episodes", "8.17", _ms([r.last["R"] for r in results])),
         (
-            "R_time, first → last",
-            '(not given; "almost no change")',
-            f"{_ms([r.first['R_time'] for r in results])} → {_ms([r.last['R_time'] for r in results])}",
+            "R_time, before → last",
+            "(not given)",
+            f"{_ms([r.before['R_time'] for r in results])} → {_ms([r.last['R_time'] for r in results])}",
         ),
         (
-            "R_dist, first → last",
+            "R_dist, before → last",
             '(not given; "the increase comes from R_dist")',
-            f"{_ms([r.first['R_dist'] for r in results])} → {_ms([r.last['R_dist'] for r in results])}",
+            f"{_ms([r.before['R_dist'] for r in results])} → {_ms([r.last['R_dist'] for r in results])}",
         ),
         ("final b1", "(Fig. 4, lost)", _ms([r.final[0] for r in results], 3)),
         ("final b2", "(Fig. 4, lost)", _ms([r.final[1] for r in results], 3)),
-        ("final b3", '(Fig. 4, lost; "grew gradually")', _ms([r.final[2] for r in results], 3)),
+        (
+            "b3 at the midpoint → final",
+            '(Fig. 4, lost; "grew gradually")',
+            f"{_ms([r.b3[1] for r in results], 3)} → {_ms([r.b3[2] for r in results], 3)}",
+        ),
         (
             "collision of the unlearned deterministic path",
             "t = 15",
@@ -196,7 +213,8 @@ def table(results: list[SeedResult], bench_seconds: float | None = None, machine
         n_ep = results[0].episodes
         label = "wall time for 10^6 episodes" if n_ep == 1_000_000 else f"wall time for {n_ep:,} episodes"
         paper = PAPER["wall_time"] + (" for 10^6" if n_ep != 1_000_000 else "")
-        per_run = f"{_ms(walls, 1)} s per run, two runs at a time ({machine})"
+        at_once = "one run at a time" if workers == 1 else f"{workers} runs at a time"
+        per_run = f"{_ms(walls, 1)} s per run, {at_once}, with full logging ({machine})"
         rows.append((label, paper, per_run))
     if bench_seconds is not None:
         rows.append(("projected by `pathplan bench`", "", f"{bench_seconds:.0f} s"))

@@ -12,6 +12,7 @@ table to docs/reproduction.md and between the README's reproduce markers.
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import re
 import sys
@@ -33,8 +34,6 @@ def machine() -> str:
                 break
     except OSError:
         pass
-    import os
-
     return f"{os.cpu_count()} cores, {model or platform.processor() or platform.machine()}, Python {platform.python_version()}"
 
 
@@ -61,7 +60,16 @@ def main() -> int:
         docs = args.docs
         docs.mkdir(parents=True, exist_ok=True)
         logs = [read_log(r.run_dir) for r in results]
-        plots.plot_rewards(logs, docs / "fig3_reward.png", args.window)
+        n = results[0].episodes
+        before = float(np.mean([r.before["R"] for r in results]))
+        marks = [
+            (0, before, f"this project: R at b = (1,1,1), before learning ({before:.2f})"),
+            (0, reproduce.PAPER["R_before"], "paper: R before learning (4.35)"),
+            (n, reproduce.PAPER["R_after"], "paper: R at the end (8.17)"),
+        ]
+        plots.plot_rewards(logs, docs / "fig3_reward.png", args.window, marks=marks)
+        early = max(n // 50, 10)
+        plots.plot_rewards(logs, docs / "fig3b_reward_early.png", max(early // 40, 1), episodes=early, marks=marks[:2])
         plots.plot_weights(logs, docs / "fig4_weights.png")
         first = results[0]
         for name, b, what in (
@@ -76,7 +84,8 @@ def main() -> int:
     except PathplanError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    text = reproduce.table(results, machine=machine())
+    workers = args.workers or min(len(args.seeds), os.cpu_count() or 1)
+    text = reproduce.table(results, machine=machine(), workers=workers)
     (docs / "reproduction.md").write_text(
         "# Reproduction of the paper's Sect. 4\n\n"
         f"Made by `python scripts/reproduce.py --seeds {' '.join(map(str, args.seeds))}`"
