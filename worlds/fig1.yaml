@@ -18,9 +18,10 @@
 #
 # What it measures under experiments/paper.yaml (reproduce with
 #   .venv/bin/python scripts/search_world.py score worlds/fig1.yaml --episodes 1000000 --seeds 0,1,2):
-# collision at t = 15, arrival 21; mean R at b0 4.63 (R_time 7.21, R_dist 2.04);
-# after 10^6 episodes (seeds 0, 1, 2) mean R 9.25 / 9.28 / 9.25 per 10,000,
-# R_dist 2.0 -> 9.0, b3 2.10 / 2.14 / 1.96; learned paths collision-free, arrival 21.
+# collision at t = 15, arrival 21; mean R at b0 4.44 (R_time 6.64, R_dist 2.24);
+# after 10^6 episodes (seeds 0-5) mean R 9.19-9.33 per 10,000 episodes,
+# R_dist 2.2 -> 8.8-9.2, R_time 6.6 -> 9.4-9.6, b3 2.05-2.27 (1.75-1.95 at
+# mid-run); every learned path collision-free, arriving at step 21.
 # Table and search: docs/world-search.md.
 name: fig1
 description: Reconstruction of the paper's lost Fig. 1 - a walled room with a disc and a box; the unlearned robot cuts the box's corner at time 15.
@@ -28,10 +29,10 @@ arena: {width: 250, height: 250}
 start: [20, 20]
 goal: [228, 226]
 initial_velocity: [-2, 11]
-goal_radius: 1.9
+goal_radius: 1.4
 robot_radius: 0
 candidates: {v_max: 15, step: 1}
 max_steps: 100
 obstacles:
-  - {type: rectangle, min: [154, 129], max: [211, 177]}
-  - {type: circle, center: [90, 146], radius: 16}
+  - {type: rectangle, min: [154, 128], max: [213, 176]}
+  - {type: circle, center: [91, 146], radius: 16}
