@@ -119,3 +119,22 @@ def quick_rank(c1: dict, c2: dict, t: Targets = Targets()) -> float:
     arr = c1["arrival"]
     d_arr = 10.0 if arr is None else max(0, arr - t.arrival_max)
     return d_coll + d_arr + abs(c2["mean_R"] - t.R0) / t.R0_tol
+
+
+def det_outcome(ep) -> dict:
+    """What criteria 1 and 4 read from a deterministic :class:`~pathplan_cli.episode.Episode`."""
+    cs = [int(t) for t in ep.collision_steps]
+    return {
+        "arrival": ep.arrival_time,
+        "first_collision": cs[0] if cs else None,
+        "collisions": cs,
+        "clearance": float(ep.min_clearance),
+        "steps": int(ep.steps),
+    }
+
+
+def expected_update(R: np.ndarray, eligibility: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """g = mean over episodes at fixed b of ``R * sum_t e_k(t)`` (the expected update per episode / epsilon,
+    Eq. 16) and its standard error. R (n,), eligibility (n, 3)."""
+    x = np.asarray(R, dtype=float)[:, None] * np.asarray(eligibility, dtype=float)
+    return x.mean(axis=0), x.std(axis=0) / np.sqrt(len(x))

@@ -16,14 +16,16 @@ Criteria (pathplan_cli.worldscore), under experiments/paper.yaml:
     .venv/bin/python scripts/search_world.py search --around scripts/world_search/stage5_around_s4-185.json \
         --sigma 0.5 --n 300 --proxy 0 --out /tmp/worlds
 
-Runners: ``worldsim`` (scripts/worldsim.py, a lattice-tabulated numba copy of the rollout, checked
-against learn.reference_chunk), ``kernels`` (pathplan_cli.kernels.make_runner, the project's compiled
-path, through learn.run) and ``reference`` (learn.reference_chunk; slow: ~20 ms per episode).
+Stochastic episodes (criterion 2, the predictor g, the learning runs) go through learn.run with a chunk
+runner: ``kernels`` (pathplan_cli.kernels.make_runner, the project's compiled path; always used for
+criteria 1-2) or ``reference`` (learn.reference_chunk; slow: ~20 ms per episode) for the learning runs.
+Deterministic paths (criteria 1 and 4) are evaluate.deterministic, the NumPy argmin rollout.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -33,13 +35,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import worldsim as ws  # noqa: E402
-
+from pathplan_cli import evaluate, kernels, learn  # noqa: E402
 from pathplan_cli import worldscore as sc  # noqa: E402
-from pathplan_cli.config import World, load_experiment, load_world, parse  # noqa: E402
+from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse  # noqa: E402
+from pathplan_cli.objective import Scene  # noqa: E402
 
 EXPERIMENT = "experiments/paper.yaml"
 
@@ -159,8 +160,31 @@ def perturb(p: dict, rng: np.random.Generator, sigma: float) -> dict:
 
 
 # ------------------------------------------------------------------------------ scoring
-def det_dict(d: dict) -> dict:
-    return {k: d[k] for k in ("arrival", "first_collision", "collisions", "clearance", "steps")}
+def det(scene: Scene, exp: Experiment, weights) -> dict:
+    """The deterministic path's outcome (criteria 1 and 4)."""
+    return sc.det_outcome(evaluate.deterministic(scene, exp, np.asarray(weights, float)))
+
+
+def fixed_b_episodes(scene: Scene, exp: Experiment, runner, weights, n: int, seed: int) -> dict:
+    """``n`` stochastic episodes at fixed ``weights`` (a copy of ``exp`` with epsilon 0, batch 1, no baseline,
+    as evaluate.stochastic), through learn.run; per-episode R, R_time, R_dist, steps, collided, eligibility."""
+    frozen = exp.model_copy(
+        update={
+            "learning": exp.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0}),
+            "objective": exp.objective.model_copy(update={"weights": tuple(float(w) for w in weights)}),
+        }
+    )
+    state = learn.LearnerState(b=np.asarray(weights, float).copy(), rng=np.random.default_rng(seed))
+    cols: dict[str, list] = {k: [] for k in ("R", "R_time", "R_dist", "steps", "collided", "eligibility")}
+
+    def collect(batch, _state):
+        k = batch.n
+        for name in ("R", "R_time", "R_dist", "steps", "eligibility"):
+            cols[name].append(getattr(batch, name)[:k].copy())
+        cols["collided"].append(batch.collided[:k].any(axis=1))
+
+    learn.run(scene, frozen, state, n, runner=runner, chunk=1000, on_chunk=collect)
+    return {k: np.concatenate(v) for k, v in cols.items()}
 
 
 LEARNED_PROBE = [
@@ -170,28 +194,33 @@ LEARNED_PROBE = [
 
 
 def quick(world: World, exp, n: int = 2000, seed: int = 12345) -> dict:
-    """Criteria 1-2 (worldsim), plus the expected update per episode at b0 (mean R * sum_t e_k, over the same n)."""
-    tab = ws.Tables(world, exp)
-    det0 = ws.deterministic(tab, exp.objective.weights)
-    o = ws.run_chunks(tab, exp.objective.weights, seed, n, learn=False)
+    """Criteria 1-2 (stochastic episodes at b0 through kernels.make_runner, without learning), plus the
+    expected update per episode at b0 (mean R * sum_t e_k, over the same n)."""
+    scene = Scene.build(world, exp)
+    b0 = exp.objective.weights
+    det0 = det(scene, exp, b0)
+    o = fixed_b_episodes(scene, exp, kernels.make_runner(scene, exp), b0, n, seed)
     c1, c2 = sc.crit1(det0), sc.crit2(o["R"])
-    probe = 0  # cheap criterion-4 probe: typical learned weights (from proxies) that pass
+    # Cheap criterion-4 probe: how many typical learned weights (from proxies) pass. Criterion 4 needs
+    # arrival no later than det0's, so the probe paths stop there: the same verdicts, fewer NumPy steps.
+    a0 = det0["arrival"]
+    horizon = scene if a0 is None else dataclasses.replace(scene, max_steps=min(scene.max_steps, a0))
+    probe = 0
     for bl in LEARNED_PROBE:
-        probe += int(sc.crit4(det0, ws.deterministic(tab, bl))["ok"])
+        probe += int(sc.crit4(det0, det(horizon, exp, bl))["ok"])
     probe = round(10 * probe / len(LEARNED_PROBE))  # 0..10
-    g = (o["R"][:, None] * o["elig"]).mean(axis=0)
-    ge = (o["R"][:, None] * o["elig"]).std(axis=0) / math.sqrt(n)
+    g, ge = sc.expected_update(o["R"], o["eligibility"])
     return {
         "c1": c1,
         "c2": c2,
         "rank": sc.quick_rank(c1, c2),
         "R_time": float(o["R_time"].mean()),
         "R_dist": float(o["R_dist"].mean()),
-        "N": float(o["N"].mean()),
+        "N": float(o["steps"].mean()),
         "grad": g.tolist(),
         "grad_se": ge.tolist(),
-        "coll_frac": float((o["first_collision"] > 0).mean()),
-        "det0": det_dict(det0),
+        "coll_frac": float(o["collided"].mean()),
+        "det0": det0,
         "probe4": probe,
     }
 
@@ -206,34 +235,21 @@ def learn_one(args: tuple) -> dict:
     world = parse(World, wd, "world")
     exp = load_experiment(exp_path)
     exp = exp.model_copy(update={"learning": exp.learning.model_copy(update={"seed": seed, "episodes": episodes})})
-    tab = ws.Tables(world, exp)
+    scene = Scene.build(world, exp)
     t0 = time.time()
-    if runner == "worldsim":
-        o = ws.run_chunks(tab, exp.objective.weights, seed, episodes, learn=True)
-        R, Rt, Rd, B = o["R"], o["R_time"], o["R_dist"], o["b"]
-    else:
-        from pathplan_cli import learn
+    chunks: list = []
 
-        chunks: list = []
+    def sink(batch, state):
+        k = batch.n
+        chunks.append((batch.R[:k].copy(), batch.R_time[:k].copy(), batch.R_dist[:k].copy(), batch.b_after[:k].copy()))
 
-        def sink(batch, state):
-            k = batch.n
-            chunks.append(
-                (batch.R[:k].copy(), batch.R_time[:k].copy(), batch.R_dist[:k].copy(), batch.b_after[:k].copy())
-            )
-
-        st = learn.LearnerState.start(exp)
-        if runner == "kernels":
-            from pathplan_cli import kernels
-
-            rn = kernels.make_runner(tab.scene, exp)
-        else:
-            rn = learn.reference_chunk
-        learn.run(tab.scene, exp, st, episodes, runner=rn, chunk=1000, on_chunk=sink)
-        R, Rt, Rd, B = (np.concatenate([c[i] for c in chunks]) for i in range(4))
+    st = learn.LearnerState.start(exp)
+    rn = kernels.make_runner(scene, exp) if runner == "kernels" else learn.reference_chunk
+    learn.run(scene, exp, st, episodes, runner=rn, chunk=1000, on_chunk=sink)
+    R, Rt, Rd, B = (np.concatenate([c[i] for c in chunks]) for i in range(4))
     secs = time.time() - t0
-    det0 = ws.deterministic(tab, exp.objective.weights)
-    det1 = ws.deterministic(tab, B[-1])
+    det0 = det(scene, exp, exp.objective.weights)
+    det1 = det(scene, exp, B[-1])
     blk = sc.Targets().block if episodes >= 10 * sc.Targets().block else max(1, episodes // 10)
     curve = {
         "R": sc.blocks(R, blk).tolist(),
@@ -248,7 +264,7 @@ def learn_one(args: tuple) -> dict:
         "seconds": secs,
         "c3": sc.crit3(R, Rt, Rd, B, start=start, b3_start=float(exp.objective.weights[2])),
         "c4": sc.crit4(det0, det1),
-        "det1": det_dict(det1),
+        "det1": det1,
         "curve": curve,
     }
 
@@ -324,7 +340,12 @@ def main() -> None:
     a1.add_argument("--episodes", type=int, default=1_000_000, help="learning budget per seed (full check: 10^6)")
     a1.add_argument("--seeds", default="0,1,2")
     a1.add_argument("--workers", type=int, default=1, help="processes (at most 2)")
-    a1.add_argument("--runner", choices=["worldsim", "kernels", "reference"], default="kernels")
+    a1.add_argument(
+        "--runner",
+        choices=["kernels", "reference"],
+        default="kernels",
+        help="of the learning runs (criteria 1-2: kernels)",
+    )
     a1.add_argument("--stoch", type=int, default=4000, help="episodes for criterion 2")
     a1.add_argument("--json", default=None, help="write the results here")
     a2 = sub.add_parser("search", help="random search of the family on criteria 1-2, then learning proxies")
@@ -334,7 +355,12 @@ def main() -> None:
     a2.add_argument("--top", type=int, default=5, help="learning proxies for this many best")
     a2.add_argument("--proxy", type=int, default=100_000, help="episodes per proxy run (0: none)")
     a2.add_argument("--out", default="/tmp/world-search")
-    a2.add_argument("--runner", choices=["worldsim", "kernels", "reference"], default="kernels")
+    a2.add_argument(
+        "--runner",
+        choices=["kernels", "reference"],
+        default="kernels",
+        help="of the proxy runs (criteria 1-2: kernels)",
+    )
     a2.add_argument("--params", default=None, help="JSON list of parameter dicts to score instead of sampling")
     a2.add_argument("--around", default=None, help="JSON parameter dict: sample neighbours of it instead")
     a2.add_argument("--sigma", type=float, default=1.0, help="neighbour spread for --around")
