@@ -15,11 +15,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import worldsim as ws  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from pathplan_cli.config import Circle, Polygon, Rectangle, load_experiment, load_world  # noqa: E402
 from pathplan_cli.episode import rollout  # noqa: E402
+from pathplan_cli.evaluate import deterministic  # noqa: E402
+from pathplan_cli.objective import Scene  # noqa: E402
 
 
 def main() -> None:
@@ -31,7 +32,7 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=20, help="stochastic paths at b=(1,1,1)")
     a = ap.parse_args()
     world, exp = load_world(a.world), load_experiment(a.experiment)
-    tab = ws.Tables(world, exp)
+    scene = Scene.build(world, exp)
     fig, ax = plt.subplots(figsize=(7, 7 * world.arena.height / world.arena.width))
     ax.add_patch(plt.Rectangle((0, 0), world.arena.width, world.arena.height, fill=False, lw=2))
     for ob in world.obstacles:
@@ -43,19 +44,21 @@ def main() -> None:
             ax.add_patch(plt.Circle(ob.center, ob.radius, color="0.5"))
     rng = np.random.default_rng(0)
     for _ in range(a.n):
-        ep = rollout(tab.scene, np.ones(3), exp.policy.temperature, exp.reward, rng.random(tab.max_steps))
+        ep = rollout(scene, np.ones(3), exp.policy.temperature, exp.reward, rng.random(scene.max_steps))
         ax.plot(*ep.positions.T, color="tab:blue", alpha=0.25, lw=0.8)
-    d = ws.deterministic(tab, exp.objective.weights)
-    ax.plot(*d["path"].T, "o-", color="tab:red", ms=3, label=f"det b0: N={d['arrival']} coll={d['collisions']}")
+    d = deterministic(scene, exp, np.asarray(exp.objective.weights, float))
+    ax.plot(
+        *d.positions.T, "o-", color="tab:red", ms=3, label=f"det b0: N={d.arrival_time} coll={list(d.collision_steps)}"
+    )
     if a.weights:
         b = [float(x) for x in a.weights.split(",")]
-        d2 = ws.deterministic(tab, b)
+        d2 = deterministic(scene, exp, np.asarray(b, float))
         ax.plot(
-            *d2["path"].T,
+            *d2.positions.T,
             "s-",
             color="tab:green",
             ms=3,
-            label=f"det {a.weights}: N={d2['arrival']} coll={d2['collisions']} clr={d2['clearance']:.1f}",
+            label=f"det {a.weights}: N={d2.arrival_time} coll={list(d2.collision_steps)} clr={d2.min_clearance:.1f}",
         )
     ax.add_patch(plt.Circle(world.goal, world.goal_radius, fill=False, color="k"))
     ax.set_xlim(0, world.arena.width)
