@@ -23,7 +23,6 @@ from pathplan_cli.learn import LearnerState, run
 from pathplan_cli.objective import Scene
 from pathplan_cli.records import EpisodeBatch
 
-
 EPISODES_PER_FILE = 250_000
 """A long run's log is split into files of this many episodes (~60 MB each)."""
 

@@ -25,7 +25,11 @@ def test_short_reproduction_produces_logs_figures_and_table(tmp_path):
     for name in ("fig3_reward.png", "fig4_weights.png", "fig5_path_initial.png", "fig6_path_learned.png"):
         assert (docs / name).stat().st_size > 10_000, name
     table = (docs / "reproduction.md").read_text()
-    assert "| mean R before learning" in table and "| mean R, first" in table and "| collision of the unlearned deterministic path | t = 15 |" in table
+    assert (
+        "| mean R before learning" in table
+        and "| mean R, first" in table
+        and "| collision of the unlearned deterministic path | t = 15 |" in table
+    )
     text = readme.read_text()
     assert text.startswith("before\n") and text.endswith("after\n") and "old" not in text
     assert "| seed |" in text
