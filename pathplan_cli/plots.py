@@ -36,6 +36,7 @@ TERM_LABELS = ("b1 (E_goal)", "b2 (E_smth)", "b3 (E_clsn)")
 def _save(fig, path: Path) -> Path:
     path = Path(path)
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=DPI)
     except OSError as err:
         raise PathplanError(f"{path}: cannot write the figure ({err.strerror or err})") from None

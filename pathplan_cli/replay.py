@@ -140,6 +140,7 @@ def episode_gif(log: LogData, k: int, path: str | Path, fps: float = 4.0, dpi: i
     anim = FuncAnimation(fig, frame, frames=len(p), blit=False)
     path = Path(path)
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         anim.save(path, writer=PillowWriter(fps=fps), dpi=dpi)
     except OSError as err:
         raise PathplanError(f"{path}: cannot write the GIF ({err.strerror or err})") from None
@@ -175,6 +176,7 @@ def export_csv(log: LogData, path: str | Path) -> Path:
     """Per-episode scalars, one row per episode, columns :data:`CSV_COLUMNS` (floats as ``repr``)."""
     path = Path(path)
     try:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
         with open(path, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(CSV_COLUMNS)

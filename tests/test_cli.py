@@ -119,7 +119,7 @@ def test_bad_experiment_and_bad_flags_exit_2(tmp_path):
 
 
 def test_plan_plot_writes_a_png_of_the_path(tmp_path):
-    png = tmp_path / "path.png"
+    png = tmp_path / "new" / "dir" / "path.png"  # directories are made as needed
     res = invoke("plan", "--deterministic", "--plot", png)
     assert res.exit_code == 0, res.output
     from PIL import Image
