@@ -76,7 +76,8 @@ def test_same_seed_same_weights_and_resume_is_bit_for_bit(world, tmp_path):
     assert other["final"] != whole["final"]
 
 
-def test_sigint_stops_cleanly_and_resume_matches_an_uninterrupted_run(world, tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_stop_signal_stops_cleanly_and_resume_matches_an_uninterrupted_run(world, tmp_path, sig):
     out = tmp_path / "int"
     cmd = [
         sys.executable,
@@ -96,7 +97,7 @@ def test_sigint_stops_cleanly_and_resume_matches_an_uninterrupted_run(world, tmp
     while not (out / "log-0000.mcap").exists() and time.time() < deadline:
         time.sleep(0.02)
     time.sleep(0.5)  # the loop is running now
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr.decode()
     done = json.loads((out / "weights.json").read_text())["episodes"]
@@ -138,6 +139,37 @@ def test_a_negative_b3_is_reported(tmp_path):
     assert res.exit_code == 0, res.output
     assert "b3 = -0.01" in res.stderr and "D_clsn now attracts" in res.stderr  # as it happens
     assert json.loads((tmp_path / "neg" / "weights.json").read_text())["final"] == [1.0, 1.0, -0.01]  # dead: R = 0
+
+
+def test_the_log_decodes_from_its_own_schemas_alone(world, tmp_path):
+    """What Foxglove does: decode every message with the schema stored in the file."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    learn(world, tmp_path / "r", 1500, "--path-every", 500)
+    log = read_log(tmp_path / "r")
+    seen: dict[str, list] = {}
+    with open(tmp_path / "r" / "log-0000.mcap", "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for schema, channel, message in reader.iter_messages():
+            if schema.encoding == "protobuf":
+                seen.setdefault(channel.topic, []).append(
+                    DecoderFactory().decoder_for("protobuf", schema)(message.data)
+                )
+            else:
+                seen.setdefault(channel.topic, []).append(json.loads(message.data))
+    episodes = seen["/episode"]
+    assert [e.index for e in episodes] == list(range(1500))
+    assert [e.R for e in episodes] == log.R.tolist()
+    assert [e.b_after.clsn for e in episodes] == log.b_after[:, 2].tolist()
+    e7 = log.episode(7)
+    assert list(zip(episodes[7].x, episodes[7].y, strict=True)) == [tuple(p) for p in e7["trajectory"]]
+    (world_msg,) = seen["/world"]
+    assert {"walls", "start", "goal", "obstacle/0"} <= {ent.id for ent in world_msg.entities}
+    paths = seen["/path"]
+    assert len(paths) == 4  # episodes 0, 500, 1000 and the last
+    assert len(paths[1].entities[0].lines[0].points) == log.steps[500] + 1
+    assert seen["/config"][0]["world"]["name"] == "small"
 
 
 def test_evaluate_from_a_run_shows_initial_and_learned(world, tmp_path):
