@@ -273,7 +273,7 @@ def learn(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Learn the weights b_k by REINFORCE (Eq. 16), logging every episode to MCAP."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
 
     from pathplan_cli import training
 
@@ -288,13 +288,13 @@ def learn(
             world, experiment, weights=weights, temperature=temperature, seed=seed, episodes=episodes, batch=batch
         )
         run_dir = training.start(w, e, out_dir)
-    progress = Progress(
+    progress = Progress(  # fits 80 columns: learn, bar, %, ep/s, time left, mean R, b
         TextColumn("[bold]learn"),
-        BarColumn(),
-        MofNCompleteColumn(),
+        BarColumn(bar_width=14),
+        TaskProgressColumn(),
         TextColumn("{task.fields[rate]} ep/s"),
-        TimeRemainingColumn(),
-        TextColumn("R̄(10k) {task.fields[rbar]}  b {task.fields[b]}"),
+        TimeRemainingColumn(compact=True),
+        TextColumn("R̄ {task.fields[rbar]}  b {task.fields[b]}"),
         console=err,
         disable=quiet,
         redirect_stdout=False,
@@ -304,13 +304,9 @@ def learn(
         task = progress.add_task("learn", total=None, rate="-", rbar="-", b="-")
 
         def on_progress(st, total, rate, rbar) -> None:
+            b = " ".join(f"{x:.3f}" for x in st.b)
             progress.update(
-                task,
-                total=total,
-                completed=st.episode,
-                rate=f"{rate:,.0f}",
-                rbar=f"{rbar:.3f}",
-                b=_vec(np.round(st.b, 4)),
+                task, total=total, completed=st.episode, rate=f"{rate / 1000:.1f}k", rbar=f"{rbar:.3f}", b=b
             )
 
         def on_warning(msg: str) -> None:
