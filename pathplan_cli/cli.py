@@ -364,7 +364,7 @@ def evaluate(
     """The deterministic path and the stochastic policy's statistics for fixed weights."""
     from pathplan_cli import evaluate as ev
     from pathplan_cli import runs
-    from pathplan_cli.kernels import make_runner
+    from pathplan_cli.kernels import runner_for
     from pathplan_cli.objective import Scene
 
     if episodes < 2:
@@ -380,10 +380,13 @@ def evaluate(
         w, e = _load(world, experiment, weights=weights, seed=seed, temperature=temperature)
         columns = {"weights": list(e.objective.weights)}
     scene = Scene.build(w, e)
+    runner, note = runner_for(scene, e)
+    if note:
+        err.print(f"[yellow]note:[/] {note}")
     result: dict[str, Any] = {"world": w.name, "temperature": e.policy.temperature, "episodes": episodes}
     for name, b in columns.items():
         det = ev.describe(ev.deterministic(scene, e, np.array(b)))
-        sto = ev.stochastic(scene, e, np.array(b), episodes, e.learning.seed, runner_factory=make_runner)
+        sto = ev.stochastic(scene, e, np.array(b), episodes, e.learning.seed, runner=runner)
         result[name] = {"weights": list(b), "deterministic": det, "stochastic": sto}
     if as_json:
         sys.stdout.write(json.dumps(result) + "\n")

@@ -27,16 +27,17 @@ def stochastic(
     weights: np.ndarray,
     episodes: int,
     seed: int,
-    runner_factory=None,
+    runner: ChunkRunner = reference_chunk,
 ) -> dict:
-    """Mean and spread of R, R_time, R_dist, collision and arrival rates over ``episodes``."""
+    """Mean and spread of R, R_time, R_dist, collision and arrival rates over ``episodes``.
+
+    ``runner``: a chunk runner for ``scene`` (``kernels.runner_for``), or the NumPy reference."""
     frozen = experiment.model_copy(
         update={
             "learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0}),
             "objective": experiment.objective.model_copy(update={"weights": tuple(float(w) for w in weights)}),
         }
     )
-    runner: ChunkRunner = runner_factory(scene, frozen) if runner_factory else reference_chunk
     state = LearnerState(b=np.asarray(weights, float).copy(), rng=np.random.default_rng(seed))
     cols: dict[str, list[np.ndarray]] = {
         k: [] for k in ("R", "R_time", "R_dist", "collided", "arrived", "steps", "dmin")

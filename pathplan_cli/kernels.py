@@ -61,6 +61,7 @@ policy: more survivors. See ``benchmarks/bench_learn.py``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
@@ -710,3 +711,17 @@ def make_runner(scene: Scene, experiment: Experiment | None = None) -> ChunkRunn
     :class:`~pathplan_cli.errors.PathplanError` when the world cannot be tabulated exactly.
     """
     return ChunkRunner(scene)
+
+
+def runner_for(scene: Scene, experiment: Experiment) -> tuple[Callable, str | None]:
+    """The compiled runner where the world allows it, else the NumPy reference.
+
+    Returns ``(runner, note)``; ``note`` says why the slow reference is used
+    (a lattice the kernel cannot tabulate), ``None`` otherwise.
+    """
+    try:
+        return make_runner(scene, experiment), None
+    except PathplanError as err:
+        from pathplan_cli.learn import reference_chunk
+
+        return reference_chunk, f"{err}; using the NumPy reference loop instead (about 100x slower)"

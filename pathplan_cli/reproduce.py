@@ -102,7 +102,7 @@ def prepare(
 def summarise(run_dir: Path, window: int, before_episodes: int = 10_000) -> SeedResult:
     """Score one finished run from its log and its inputs; the policy at the
     initial weights is evaluated afresh over ``before_episodes`` (no learning)."""
-    from pathplan_cli.kernels import make_runner
+    from pathplan_cli.kernels import runner_for
     from pathplan_cli.log import read_log
 
     world, exp = runs.load_inputs(run_dir)
@@ -113,7 +113,7 @@ def summarise(run_dir: Path, window: int, before_episodes: int = 10_000) -> Seed
     weights = runs.load_weights(run_dir)
     scene = Scene.build(world, exp)
     b0 = np.asarray(weights["initial"], float)
-    ev = stochastic(scene, exp, b0, before_episodes, exp.learning.seed, runner_factory=make_runner)
+    ev = stochastic(scene, exp, b0, before_episodes, exp.learning.seed, runner=runner_for(scene, exp)[0])
     mid = len(log.b_after) // 2
     return SeedResult(
         seed=exp.learning.seed,

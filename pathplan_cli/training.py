@@ -118,7 +118,7 @@ def train(
     ``on_progress(state, total, episodes_per_second, mean_R_last_10k)`` after every chunk.
     A stop request ends the run at the next chunk; everything done is kept.
     """
-    from pathplan_cli.kernels import make_runner
+    from pathplan_cli.kernels import runner_for
     from pathplan_cli.log import RunLog, log_files
 
     world, exp = runs.load_inputs(run_dir)
@@ -140,7 +140,9 @@ def train(
         return RunSummary(run_dir, state.episode, total, 0, 0.0, initial, state.b.tolist(), None, float("nan"), 0)
 
     scene = Scene.build(world, exp)
-    runner = make_runner(scene, exp)
+    runner, note = runner_for(scene, exp)
+    if note and on_warning is not None:
+        on_warning(note)
     window = Window(10_000)
     first: list[float] = []
     warned: list[tuple[str, str]] = []

@@ -172,6 +172,20 @@ def test_the_log_decodes_from_its_own_schemas_alone(world, tmp_path):
     assert seen["/config"][0]["world"]["name"] == "small"
 
 
+def test_a_world_the_kernel_cannot_tabulate_learns_on_the_reference_loop(tmp_path):
+    f = tmp_path / "odd.yaml"
+    f.write_text(
+        "arena: {width: 10, height: 10}\nstart: [2, 5]\ngoal: [8, 5]\ncandidates: {v_max: 1, step: 0.3}\nmax_steps: 30\n"
+    )
+    res = invoke("learn", f, "-n", 20, "--out", tmp_path / "odd", "-q", "--no-plots")
+    assert res.exit_code == 0, res.output
+    assert "NumPy reference loop" in res.stderr
+    assert len(read_log(tmp_path / "odd")) == 20
+    res = invoke("evaluate", f, "--episodes", 5, "--json")
+    assert res.exit_code == 0 and "NumPy reference loop" in res.stderr
+    assert json.loads(res.stdout)["weights"]["stochastic"]["episodes"] == 5
+
+
 def test_evaluate_from_a_run_shows_initial_and_learned(world, tmp_path):
     learn(world, tmp_path / "r", 2000)
     res = invoke("evaluate", "--from", tmp_path / "r", "--episodes", 500, "--json")
