@@ -281,8 +281,6 @@ def learn(
         if any(x is not None for x in (seed, weights, temperature, batch, out_dir)) or world != DEFAULT_WORLD:
             raise PathplanError("--resume takes its world and experiment from the run; only --episodes may change")
         run_dir = resume
-        if not (run_dir / "checkpoint.json").exists():
-            raise PathplanError(f"{run_dir}: no checkpoint.json to resume from")
     else:
         w, e = _load(
             world, experiment, weights=weights, temperature=temperature, seed=seed, episodes=episodes, batch=batch
@@ -300,27 +298,29 @@ def learn(
         redirect_stdout=False,
         redirect_stderr=False,
     )
-    with progress, _Stop() as stop:
-        task = progress.add_task("learn", total=None, rate="-", rbar="-", b="-")
+    task = progress.add_task("learn", total=None, rate="-", rbar="-", b="-")
 
-        def on_progress(st, total, rate, rbar) -> None:
-            b = " ".join(f"{x:.3f}" for x in st.b)
-            progress.update(
-                task, total=total, completed=st.episode, rate=f"{rate / 1000:.1f}k", rbar=f"{rbar:.3f}", b=b
+    def on_progress(st, total, rate, rbar) -> None:
+        progress.start()  # on the first report: a bad run directory fails before any bar is drawn
+        b = " ".join(f"{x:.3f}" for x in st.b)
+        progress.update(task, total=total, completed=st.episode, rate=f"{rate / 1000:.1f}k", rbar=f"{rbar:.3f}", b=b)
+
+    def on_warning(msg: str) -> None:
+        progress.console.print(f"[bold yellow]warning:[/] {msg}")
+
+    with _Stop() as stop:
+        try:
+            summary = training.train(
+                run_dir,
+                episodes=episodes if resume is not None else None,
+                path_every=path_every,
+                checkpoint_every=checkpoint_every,
+                on_progress=on_progress,
+                on_warning=on_warning,
+                should_stop=stop,
             )
-
-        def on_warning(msg: str) -> None:
-            progress.console.print(f"[bold yellow]warning:[/] {msg}")
-
-        summary = training.train(
-            run_dir,
-            episodes=episodes if resume is not None else None,
-            path_every=path_every,
-            checkpoint_every=checkpoint_every,
-            on_progress=on_progress,
-            on_warning=on_warning,
-            should_stop=stop,
-        )
+        finally:
+            progress.stop()
     t = Table(title=f"learn: {run_dir.name}", show_header=False)
     t.add_column(style="bold")
     t.add_column()

@@ -254,8 +254,3 @@ def plot_run(run_dir: str | Path, window: int = 10_000) -> list[Path]:
             title += f" after {len(log):,} episodes"
         out.append(plot_episode(log.world, ep, out_dir / name, title))
     return out
-
-
-def plot_runs(run_dirs: Sequence[str | Path], path_png: str | Path, window: int = 10_000) -> Path:
-    """Fig. 3 over several runs (e.g. one per seed): mean +- sd of the window means -> PNG."""
-    return plot_rewards([read_log(d) for d in run_dirs], path_png, window)

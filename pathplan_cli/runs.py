@@ -78,10 +78,11 @@ def save_weights(run_dir: Path, initial: list[float], state: LearnerState, wall_
 
 
 def load_weights(run_dir: Path) -> dict:
-    """``{"initial": [...], "final": [...], "episodes": n}``, from weights.json or the checkpoint."""
+    """``{"initial": [...], "final": [...], "episodes": n, "wall_seconds": s}`` (written from the run's start)."""
     path = run_dir / "weights.json"
-    if path.is_file():
+    try:
         return json.loads(path.read_text())
-    _, exp = load_inputs(run_dir)
-    state = load_checkpoint(run_dir)
-    return {"initial": list(exp.objective.weights), "final": state.b.tolist(), "episodes": state.episode}
+    except FileNotFoundError:
+        raise PathplanError(f"{run_dir}: not a run directory (no weights.json)") from None
+    except ValueError as err:
+        raise PathplanError(f"{path}: unreadable ({err})") from None
