@@ -67,26 +67,50 @@ class Polygon(_Strict):
     def _simple(self) -> Polygon:
         v = self.vertices
         n = len(v)
+        if len(set(v)) < n:
+            raise ValueError("polygon is not simple: a vertex is repeated")
+        if all(_orient(v[0], v[1], p) == 0 for p in v[2:]):
+            raise ValueError("polygon has zero area: its vertices lie on one line")
         for i in range(n):
             for j in range(i + 1, n):
-                if j == i + 1 or (i == 0 and j == n - 1):
-                    continue  # adjacent edges share a vertex
-                if _segments_cross(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
-                    raise ValueError(f"polygon is not simple: edge {i} crosses edge {j}")
-        # after the crossing test: a bow-tie's signed area can cancel to 0
+                a, b, c, d = v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]
+                if j == i + 1 or (i == 0 and j == n - 1):  # adjacent: they may share only their vertex
+                    shared, other_i, other_j = (b, a, d) if j == i + 1 else (a, b, c)
+                    if _orient(other_i, shared, other_j) == 0 and _dot(other_i, shared, other_j) > 0:
+                        raise ValueError(f"polygon is not simple: edges {i} and {j} fold back onto each other")
+                elif _segments_meet(a, b, c, d):
+                    raise ValueError(f"polygon is not simple: edge {i} meets edge {j}")
         area = 0.5 * sum(v[i][0] * v[(i + 1) % n][1] - v[(i + 1) % n][0] * v[i][1] for i in range(n))
         if abs(area) < 1e-12:
             raise ValueError("polygon has zero area")
         return self
 
 
-def _segments_cross(p1: Point, p2: Point, q1: Point, q2: Point) -> bool:
-    def orient(a: Point, b: Point, c: Point) -> float:
-        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+def _orient(a: Point, b: Point, c: Point) -> float:
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 
-    d1, d2 = orient(q1, q2, p1), orient(q1, q2, p2)
-    d3, d4 = orient(p1, p2, q1), orient(p1, p2, q2)
-    return d1 * d2 < 0 and d3 * d4 < 0
+
+def _dot(a: Point, o: Point, b: Point) -> float:
+    """``(a - o) . (b - o)``: positive when a and b lie on the same side of o."""
+    return (a[0] - o[0]) * (b[0] - o[0]) + (a[1] - o[1]) * (b[1] - o[1])
+
+
+def _segments_meet(p1: Point, p2: Point, q1: Point, q2: Point) -> bool:
+    """Closed segments share a point (crossing, touching or overlapping)."""
+
+    def on(a: Point, b: Point, p: Point) -> bool:
+        return min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
+
+    d1, d2 = _orient(q1, q2, p1), _orient(q1, q2, p2)
+    d3, d4 = _orient(p1, p2, q1), _orient(p1, p2, q2)
+    if d1 * d2 < 0 and d3 * d4 < 0:
+        return True
+    return (
+        (d1 == 0 and on(q1, q2, p1))
+        or (d2 == 0 and on(q1, q2, p2))
+        or (d3 == 0 and on(p1, p2, q1))
+        or (d4 == 0 and on(p1, p2, q2))
+    )
 
 
 Obstacle = Annotated[Union[Rectangle, Circle, Polygon], Field(discriminator="type")]

@@ -322,3 +322,25 @@ def test_parse_weights():
     for bad in ("1,2", "1,2,3,4", "a,b,c", "1,2,inf", "1,nan,2", ""):
         with pytest.raises(PathplanError, match="--weights"):
             config.parse_weights(bad)
+
+
+@pytest.mark.parametrize(
+    "vertices, needle",
+    [
+        ([[40, 40], [60, 40], [50, 50], [60, 60], [40, 60], [50, 50]], "a vertex is repeated"),
+        ([[40, 40], [60, 40], [60, 60], [50, 40]], "edge 0 meets edge 2"),  # an edge lying along another
+        ([[40, 40], [60, 40], [50, 40], [50, 60]], "fold back"),  # adjacent edges overlapping
+        ([[40, 40], [60, 40], [60, 60], [50, 40], [40, 60]], "meets"),  # a vertex touching an edge
+    ],
+)
+def test_polygons_that_touch_or_overlap_themselves_are_not_simple(vertices, needle):
+    doc = {"arena": {"width": 100, "height": 100}, "start": [1, 1], "goal": [99, 99]}
+    doc["obstacles"] = [{"type": "polygon", "vertices": vertices}]
+    with pytest.raises(PathplanError, match=needle):
+        config.parse(World, doc, "x.yaml")
+
+
+def test_a_concave_polygon_is_simple():
+    u = [[70, 40], [100, 40], [100, 110], [70, 110], [70, 100], [90, 100], [90, 50], [70, 50]]
+    poly = Polygon(type="polygon", vertices=u)
+    assert len(poly.vertices) == 8
