@@ -21,6 +21,40 @@ def deterministic(scene: Scene, experiment: Experiment, weights: np.ndarray) -> 
     return rollout(scene, np.asarray(weights, float), experiment.policy.temperature, experiment.reward)
 
 
+def episodes_at(
+    scene: Scene,
+    experiment: Experiment,
+    weights: np.ndarray,
+    episodes: int,
+    seed: int,
+    runner: ChunkRunner = reference_chunk,
+) -> dict[str, np.ndarray]:
+    """``episodes`` stochastic episodes at fixed ``weights``, one row each.
+
+    Keys: R, R_time, R_dist, min_clearance, steps, arrived, collided (any step
+    collided), eligibility (n, 3). ``runner``: a chunk runner for ``scene``
+    (``kernels.runner_for``), or the NumPy reference.
+    """
+    frozen = experiment.model_copy(
+        update={
+            "learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0}),
+            "objective": experiment.objective.model_copy(update={"weights": tuple(float(w) for w in weights)}),
+        }
+    )
+    state = LearnerState(b=np.asarray(weights, float).copy(), rng=np.random.default_rng(seed))
+    names = ("R", "R_time", "R_dist", "min_clearance", "steps", "arrived", "eligibility")
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in (*names, "collided")}
+
+    def collect(batch: EpisodeBatch, _state: LearnerState) -> None:
+        n = batch.n
+        for k in names:
+            cols[k].append(getattr(batch, k)[:n].copy())
+        cols["collided"].append(batch.collided[:n].any(axis=1))
+
+    run(scene, frozen, state, episodes, runner=runner, on_chunk=collect)
+    return {k: np.concatenate(v) for k, v in cols.items()}
+
+
 def stochastic(
     scene: Scene,
     experiment: Experiment,
@@ -29,40 +63,12 @@ def stochastic(
     seed: int,
     runner: ChunkRunner = reference_chunk,
 ) -> dict:
-    """Mean and spread of R, R_time, R_dist, collision and arrival rates over ``episodes``.
-
-    ``runner``: a chunk runner for ``scene`` (``kernels.runner_for``), or the NumPy reference."""
-    frozen = experiment.model_copy(
-        update={
-            "learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0}),
-            "objective": experiment.objective.model_copy(update={"weights": tuple(float(w) for w in weights)}),
-        }
-    )
-    state = LearnerState(b=np.asarray(weights, float).copy(), rng=np.random.default_rng(seed))
-    cols: dict[str, list[np.ndarray]] = {
-        k: [] for k in ("R", "R_time", "R_dist", "collided", "arrived", "steps", "dmin")
-    }
-
-    def collect(batch: EpisodeBatch, _state: LearnerState) -> None:
-        n = batch.n
-        cols["R"].append(batch.R[:n].copy())
-        cols["R_time"].append(batch.R_time[:n].copy())
-        cols["R_dist"].append(batch.R_dist[:n].copy())
-        cols["collided"].append(batch.collided[:n].any(axis=1))
-        cols["arrived"].append(batch.arrived[:n].copy())
-        cols["steps"].append(batch.steps[:n].copy())
-        cols["dmin"].append(batch.min_clearance[:n].copy())
-
-    run(scene, frozen, state, episodes, runner=runner, on_chunk=collect)
-    a = {k: np.concatenate(v) for k, v in cols.items()}
+    """Mean and spread of R, R_time, R_dist, min clearance, collision and arrival rates over ``episodes``."""
+    a = episodes_at(scene, experiment, weights, episodes, seed, runner)
     arrived = a["arrived"]
     out = {"episodes": int(len(a["R"])), "seed": seed, "weights": [float(w) for w in weights]}
-    for k in ("R", "R_time", "R_dist"):
+    for k in ("R", "R_time", "R_dist", "min_clearance"):
         out[k] = {"mean": float(a[k].mean()), "sd": float(a[k].std(ddof=1)) if len(a[k]) > 1 else 0.0}
-    out["min_clearance"] = {
-        "mean": float(a["dmin"].mean()),
-        "sd": float(a["dmin"].std(ddof=1)) if len(a["dmin"]) > 1 else 0.0,
-    }
     out["collision_rate"] = float(a["collided"].mean())
     out["arrival_rate"] = float(arrived.mean())
     out["mean_arrival_time"] = float(a["steps"][arrived].mean()) if arrived.any() else None

@@ -245,12 +245,22 @@ def plot_run(run_dir: str | Path, window: int = 10_000) -> list[Path]:
         plot_weights(log, out_dir / "fig4_weights.png"),
     ]
     b0 = np.array(log.experiment.objective.weights, dtype=float)
-    b1 = log.b_after[-1]
-    for name, b, what in (("fig5_path_initial.png", b0, "initial"), ("fig6_path_learned.png", b1, "learned")):
-        ep = deterministic_path(log, b)
+    out += plot_paths(log, out_dir, b0, log.b_after[-1])
+    return out
+
+
+def plot_paths(
+    log: LogData, out_dir: str | Path, initial: Sequence[float], learned: Sequence[float], note: str = ""
+) -> list[Path]:
+    """Figs. 5-6: the deterministic path with the ``initial`` and the ``learned`` weights
+    -> ``fig5_path_initial.png``, ``fig6_path_learned.png`` in ``out_dir``."""
+    out = []
+    for name, b, what in (("fig5_path_initial.png", initial, "initial"), ("fig6_path_learned.png", learned, "learned")):
         bs = ", ".join(f"{v:.4g}" for v in b)
         title = f"Deterministic path with the {what} weights b = ({bs})"
         if what == "learned":
             title += f" after {len(log):,} episodes"
-        out.append(plot_episode(log.world, ep, out_dir / name, title))
+        if note:
+            title += f", {note}"
+        out.append(plot_episode(log.world, deterministic_path(log, b), Path(out_dir) / name, title))
     return out

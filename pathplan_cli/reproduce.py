@@ -25,7 +25,7 @@ import numpy as np
 
 from pathplan_cli import runs, training
 from pathplan_cli.config import Experiment, World
-from pathplan_cli.evaluate import deterministic, stochastic
+from pathplan_cli.evaluate import describe, deterministic, stochastic
 from pathplan_cli.objective import Scene
 from pathplan_cli.sweep import run_jobs
 
@@ -74,16 +74,6 @@ class SeedResult:
         }
 
 
-def _det(scene: Scene, exp: Experiment, b) -> dict:
-    ep = deterministic(scene, exp, np.asarray(b, float))
-    return {
-        "arrival_time": ep.arrival_time,
-        "collision_steps": list(ep.collision_steps),
-        "min_clearance": ep.min_clearance,
-        "R": ep.R,
-    }
-
-
 def prepare(
     world: World, experiment: Experiment, seeds: list[int], out: Path, episodes: int | None = None
 ) -> list[Path]:
@@ -127,8 +117,8 @@ def summarise(run_dir: Path, window: int, before_episodes: int = 10_000) -> Seed
         first=first,
         last=last,
         b3=(float(b0[2]), float(log.b_after[mid, 2]), float(weights["final"][2])),
-        det_before=_det(scene, exp, weights["initial"]),
-        det_after=_det(scene, exp, weights["final"]),
+        det_before=describe(deterministic(scene, exp, np.asarray(weights["initial"], float))),
+        det_after=describe(deterministic(scene, exp, np.asarray(weights["final"], float))),
     )
 
 

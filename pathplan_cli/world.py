@@ -54,8 +54,7 @@ class Geometry:
         """``Dist(p)`` of Eq. (5) for ``(n, 2)`` points -> ``(n,)``, 0 inside or outside."""
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         x, y = p[:, 0], p[:, 1]
-        d = np.minimum(np.minimum(x, self.width - x), np.minimum(y, self.height - y))
-        d = np.maximum(d, 0.0)
+        d = self._wall_dist(p)
         for poly in self.polygons:
             d = np.minimum(d, polygon_distance(p, poly))
         for cx, cy, r in self.circles:

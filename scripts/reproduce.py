@@ -72,15 +72,7 @@ def main() -> int:
         plots.plot_rewards(logs, docs / "fig3b_reward_early.png", max(early // 40, 1), episodes=early, marks=marks[:2])
         plots.plot_weights(logs, docs / "fig4_weights.png")
         first = results[0]
-        for name, b, what in (
-            ("fig5_path_initial.png", first.initial, "initial"),
-            ("fig6_path_learned.png", first.final, "learned"),
-        ):
-            ep = plots.deterministic_path(logs[0], b)
-            bs = ", ".join(f"{v:.4g}" for v in b)
-            plots.plot_episode(
-                world, ep, docs / name, f"Deterministic path, {what} weights b = ({bs}), seed {first.seed}"
-            )
+        plots.plot_paths(logs[0], docs, first.initial, first.final, note=f"seed {first.seed}")
     except PathplanError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -165,28 +165,6 @@ def det(scene: Scene, exp: Experiment, weights) -> dict:
     return sc.det_outcome(evaluate.deterministic(scene, exp, np.asarray(weights, float)))
 
 
-def fixed_b_episodes(scene: Scene, exp: Experiment, runner, weights, n: int, seed: int) -> dict:
-    """``n`` stochastic episodes at fixed ``weights`` (a copy of ``exp`` with epsilon 0, batch 1, no baseline,
-    as evaluate.stochastic), through learn.run; per-episode R, R_time, R_dist, steps, collided, eligibility."""
-    frozen = exp.model_copy(
-        update={
-            "learning": exp.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0}),
-            "objective": exp.objective.model_copy(update={"weights": tuple(float(w) for w in weights)}),
-        }
-    )
-    state = learn.LearnerState(b=np.asarray(weights, float).copy(), rng=np.random.default_rng(seed))
-    cols: dict[str, list] = {k: [] for k in ("R", "R_time", "R_dist", "steps", "collided", "eligibility")}
-
-    def collect(batch, _state):
-        k = batch.n
-        for name in ("R", "R_time", "R_dist", "steps", "eligibility"):
-            cols[name].append(getattr(batch, name)[:k].copy())
-        cols["collided"].append(batch.collided[:k].any(axis=1))
-
-    learn.run(scene, frozen, state, n, runner=runner, chunk=1000, on_chunk=collect)
-    return {k: np.concatenate(v) for k, v in cols.items()}
-
-
 LEARNED_PROBE = [
     (b1, b2, b3) for b1 in (0.8, 1.1, 1.4, 1.7) for b2 in (0.05, 0.25, 0.45, 0.8) for b3 in (1.4, 1.6, 1.8, 2.0)
 ]
@@ -199,7 +177,7 @@ def quick(world: World, exp, n: int = 2000, seed: int = 12345) -> dict:
     scene = Scene.build(world, exp)
     b0 = exp.objective.weights
     det0 = det(scene, exp, b0)
-    o = fixed_b_episodes(scene, exp, kernels.make_runner(scene, exp), b0, n, seed)
+    o = evaluate.episodes_at(scene, exp, b0, n, seed, kernels.make_runner(scene, exp))
     c1, c2 = sc.crit1(det0), sc.crit2(o["R"])
     # Cheap criterion-4 probe: how many typical learned weights (from proxies) pass. Criterion 4 needs
     # arrival no later than det0's, so the probe paths stop there: the same verdicts, fewer NumPy steps.
