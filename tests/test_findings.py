@@ -141,3 +141,100 @@ def test_seed_result_verdicts_use_the_findings():
     v = r.verdicts()
     assert [v[k]["ok"] for k in (1, 2, 3, 4)] == [True, True, True, False]
     assert list(r.criteria()) == list(f.LABELS.values())
+
+
+# ------------------------------------------------------- Fig. 3's shape, curve (a)-(e)
+N, W = 1000, 10  # 100 windows, as 10^6 episodes in windows of 10^4
+
+
+def _blocks(first, early, mid, last, fill=None):
+    """Per-episode values, constant per window of W, with the windows that curve() reads set."""
+    fill = (first + last) / 2 if fill is None else fill
+    v = np.full(N // W, float(fill))
+    v[0], v[9], v[49], v[99] = first, early, mid, last
+    return np.repeat(v, W)
+
+
+def _curve(R=(4.35, 5.0, 6.5, 8.17), R_time=None, R_dist=None, b3=(1.1, 1.5, 2.0)):
+    R = _blocks(*R)
+    if R_time is None:  # R = (R_time + R_dist) / 2: R_time flat at its first value, the gain in R_dist
+        R_time = np.full(N, 8.0)
+    else:
+        R_time = _blocks(*R_time)
+    R_dist = 2 * R - R_time if R_dist is None else _blocks(*R_dist)
+    b = np.ones((N, 3))
+    b[:, 2] = np.interp(np.arange(N), [0, 100, 500, N - 1], [1.0, *b3])
+    return f.curve(R, R_time, R_dist, b, 1.0, window=W)
+
+
+def test_curve_reads_the_first_10pc_mid_and_last_windows():
+    R = np.repeat(np.arange(100.0), W)  # window i holds i
+    b = np.zeros((N, 3))
+    b[:, 2] = np.arange(N)
+    c = f.curve(R, R, 2 * R, b, 1.0, window=W)
+    assert c["window"] == W and c["episodes"] == N
+    assert [c[k]["R"] for k in ("first", "early", "mid", "last")] == [0, 9, 49, 99]
+    assert c["mid"]["R_dist"] == 98
+    assert c["b3"] == [1.0, 100, 500, 999]  # after episodes int(0.1 n), n // 2 (as b3_course), the last
+
+
+def test_a_paper_like_curve_passes_every_check():
+    v = f.curve_verdicts(_curve())
+    assert all(x["ok"] for x in v.values()), {k: x["why"] for k, x in v.items()}
+    assert list(v) == list(f.CURVE_LABELS)
+    assert v["c"]["gain"] == pytest.approx(8.17 - 4.35)
+
+
+def test_the_old_fig1_step_fails_a_and_c():
+    # measured shape of the old world: 8.44 in the first window, 9.07 at 10 %, 9.32 at the end
+    v = f.curve_verdicts(_curve(R=(8.44, 9.07, 9.24, 9.32)))
+    assert not v["a"]["ok"] and not v["b"]["ok"]
+    assert not v["c"]["ok"] and v["c"]["why"].startswith("the window at 10% has 72% of the gain")
+
+
+@pytest.mark.parametrize(("first", "ok"), [(4.849, True), (4.851, False), (3.851, True), (3.849, False)])
+def test_a_first_window_boundary(first, ok):
+    v = f.crit_first(_curve(R=(first, 5.0, 6.5, 8.17)))
+    assert v["ok"] is ok and v["R_first"] == pytest.approx(first)
+    if not ok:
+        assert v["why"].startswith(f"first-window R {first:.3f} is")
+
+
+@pytest.mark.parametrize(("last", "ok"), [(8.669, True), (8.671, False), (7.671, True), (7.669, False)])
+def test_b_last_window_boundary(last, ok):
+    v = f.crit_last(_curve(R=(4.35, 5.0, 6.5, last)))
+    assert v["ok"] is ok and v["R_last"] == pytest.approx(last)
+
+
+@pytest.mark.parametrize(
+    ("R", "ok", "why"),
+    [
+        ((4.0, 5.99, 6.5, 8.0), True, ""),
+        ((4.0, 6.0, 6.5, 8.0), False, "the window at 10% has 50% of the gain"),  # exactly halfway fails
+        ((4.0, 5.0, 7.0, 8.0), True, ""),  # exactly a quarter below the last passes
+        ((4.0, 5.0, 7.01, 8.0), False, "the mid-run window is 25% of the gain below the last"),
+        ((4.0, 4.0, 4.0, 4.0), False, "no gain"),
+        ((4.0, 3.0, 3.0, 3.5), False, "no gain"),
+    ],
+)
+def test_c_rise_boundaries(R, ok, why):
+    v = f.crit_rise(_curve(R=R))
+    assert v["ok"] is ok, v["why"]
+    assert v["why"].startswith(why)
+
+
+@pytest.mark.parametrize(
+    ("b3", "ok"),
+    [((1.1, 1.5, 2.0), True), ((1.0, 1.5, 2.0), False), ((1.5, 1.5, 2.0), False), ((1.1, 2.0, 2.0), False)],
+)
+def test_d_b3_grows_strictly_from_start_to_10pc_to_mid_to_end(b3, ok):
+    v = f.crit_b3(_curve(b3=b3))
+    assert v["ok"] is ok and v["b3"][1:] == pytest.approx(list(b3))
+
+
+def test_e_gain_mostly_R_dist():
+    # R_time 6 -> 8 (+2), R_dist 2 -> 8.34 (+6.34): passes
+    assert f.crit_gain(_curve(R_time=(6, 6, 7, 8)))["ok"]
+    # R_time and R_dist both gain 3.5: equal gains fail
+    v = f.crit_gain(_curve(R_time=(6.0, 6.5, 8.0, 9.5), R_dist=(2.5, 3.5, 5.0, 6.0)))
+    assert not v["ok"] and v["gain_time"] == pytest.approx(v["gain_dist"])

@@ -9,6 +9,16 @@ The paper reports, for its world under its constants (``docs/model.md``):
 4. the deterministic path at the learned weights does not collide and arrives
    no later (Fig. 6).
 
+Fig. 3's shape - R averaged over windows of 10,000 episodes "increased from 4.35
+to 8.17 at the end of learning", ``b3`` growing "gradually" (Fig. 4) - is judged
+by five more checks on the learning curve (:func:`curve`, :func:`curve_verdicts`):
+(a) the first window's mean R is 4.35 +- 0.5; (b) the last window's is
+8.17 +- 0.5; (c) the curve rises over the run: the window at 10 % of the run is
+less than halfway from the first window to the last, and the window at 50 % is
+below the last by at least a quarter of the gain; (d) ``b3`` at the end > at
+mid-run > at 10 % > at the start; (e) more of the gain (first -> last window)
+from ``R_dist`` than from ``R_time``.
+
 :func:`windows` and :func:`b3_course` turn a run's per-episode arrays into the
 numbers the criteria read; :func:`crit1` .. :func:`crit4` return a verdict dict
 with ``ok``, ``why`` (the reason it passed, or the first check that failed) and
@@ -48,6 +58,15 @@ LABELS = {
 }
 """The criteria in one line each (the verdict table's header)."""
 
+CURVE_LABELS = {
+    "a": "a first window 4.35 ± 0.5",
+    "b": "b last window 8.17 ± 0.5",
+    "c": "c rises over the run",
+    "d": "d b3: 10 % < mid < end",
+    "e": "e gain mostly R_dist",
+}
+"""Fig. 3's shape (:func:`curve_verdicts`), one line each."""
+
 
 @dataclass(frozen=True)
 class Targets:
@@ -64,6 +83,17 @@ class Targets:
     """Criterion 3: mean R of the last window at least this (paper: 8.17)."""
     window: int = 10_000
     """Episodes per window (the paper's Fig. 3 averages over 10,000)."""
+    first_tol: float = 0.5
+    """Curve (a): the first window's mean R within ``R_before +- first_tol``."""
+    R_after: float = PAPER["R_after"]
+    last_tol: float = 0.5
+    """Curve (b): the last window's mean R within ``R_after +- last_tol``."""
+    early: float = 0.1
+    """Curve (c), (d): the early point, as a fraction of the run."""
+    early_share_max: float = 0.5
+    """Curve (c): the early window has risen less than this share of the gain (first -> last)."""
+    late_share_min: float = 0.25
+    """Curve (c): the mid-run window is below the last by at least this share of the gain."""
 
 
 TARGETS = Targets()
@@ -90,6 +120,40 @@ def b3_course(b_start: float, b_after: np.ndarray) -> tuple[float, float, float]
     ``b_after``: the weights after each episode, shape (n, 3) (Eq. 13-16)."""
     b = np.asarray(b_after, float)
     return float(b_start), float(b[len(b) // 2, 2]), float(b[-1, 2])
+
+
+def _window_ending(x: np.ndarray, end: int, w: int) -> float:
+    e = min(max(int(end), w), len(x))
+    return float(x[e - w : e].mean())
+
+
+def curve(
+    R: np.ndarray,
+    R_time: np.ndarray,
+    R_dist: np.ndarray,
+    b_after: np.ndarray,
+    b_start: float,
+    window: int = TARGETS.window,
+    early: float = TARGETS.early,
+) -> dict:
+    """The points of a learning curve (Fig. 3) and of ``b3`` (Fig. 4) that :func:`curve_verdicts` judges.
+
+    Mean R, R_time, R_dist over the first ``w`` episodes (``first``), the ``w``
+    episodes ending at ``early`` and at half of the run (``early``, ``mid``), and the
+    last ``w`` (``last``); ``w`` as in :func:`windows`. For 10^6 episodes in windows of
+    10^4 these are the blocks 1, 10, 50 and 100 of Fig. 3. ``b3``: at the start,
+    after episode ``int(f * n)`` for ``f`` = early and 0.5 (as :func:`b3_course`),
+    and at the end. ``b_after`` (n, 3): the weights after each episode."""
+    cols = {"R": np.asarray(R, float), "R_time": np.asarray(R_time, float), "R_dist": np.asarray(R_dist, float)}
+    n = len(cols["R"])
+    w = min(int(window), max(1, n // 2))
+    ends = {"first": w, "early": round(early * n), "mid": round(0.5 * n), "last": n}
+    out: dict = {"window": w, "episodes": n}
+    for name, e in ends.items():
+        out[name] = {k: _window_ending(v, e, w) for k, v in cols.items()}
+    b = np.asarray(b_after, float)
+    out["b3"] = [float(b_start), float(b[min(n - 1, int(early * n)), 2]), float(b[n // 2, 2]), float(b[-1, 2])]
+    return out
 
 
 # ------------------------------------------------------------------------ verdicts
@@ -176,3 +240,82 @@ def crit4(arrival_before: int | None, arrival_after: int | None, collisions_afte
         arrival=a1,
         arrival_before=a0,
     )
+
+
+# ------------------------------------------------------------------- Fig. 3's shape
+def crit_first(c: dict, t: Targets = TARGETS) -> dict:
+    """Curve (a): the first window of learning averages 4.35 (Fig. 3's start), within ``t.first_tol``."""
+    m = c["first"]["R"]
+    d = m - t.R_before
+    return _verdict(
+        [(abs(d) <= t.first_tol, f"first-window R {m:.3f} is {d:+.3f} from {t.R_before}")],
+        f"first-window R {m:.3f} within {t.R_before} ± {t.first_tol}",
+        R_first=m,
+    )
+
+
+def crit_last(c: dict, t: Targets = TARGETS) -> dict:
+    """Curve (b): the last window averages 8.17 (Fig. 3's end), within ``t.last_tol``."""
+    m = c["last"]["R"]
+    d = m - t.R_after
+    return _verdict(
+        [(abs(d) <= t.last_tol, f"last-window R {m:.3f} is {d:+.3f} from {t.R_after}")],
+        f"last-window R {m:.3f} within {t.R_after} ± {t.last_tol}",
+        R_last=m,
+    )
+
+
+def crit_rise(c: dict, t: Targets = TARGETS) -> dict:
+    """Curve (c): R rises over the whole run, not in a step at its start. With ``gain`` = last -
+    first window: early - first < ``t.early_share_max`` * gain, last - mid >= ``t.late_share_min`` * gain."""
+    r0, r1, r5, rl = (c[k]["R"] for k in ("first", "early", "mid", "last"))
+    gain = rl - r0
+    s1 = (r1 - r0) / gain if gain > 0 else float("nan")
+    s5 = (rl - r5) / gain if gain > 0 else float("nan")
+    return _verdict(
+        [
+            (gain > 0, f"no gain: last window {rl:.3f} <= first {r0:.3f}"),
+            (
+                gain > 0 and r1 - r0 < t.early_share_max * gain,
+                f"the window at {t.early:.0%} has {s1:.0%} of the gain (>= {t.early_share_max:.0%})",
+            ),
+            (
+                gain > 0 and rl - r5 >= t.late_share_min * gain,
+                f"the mid-run window is {s5:.0%} of the gain below the last (< {t.late_share_min:.0%})",
+            ),
+        ],
+        f"R {r0:.3f} -> {r1:.3f} ({t.early:.0%}) -> {r5:.3f} (50 %) -> {rl:.3f}: "
+        f"{s1:.0%} of the gain by {t.early:.0%}, {s5:.0%} after mid-run",
+        R=[r0, r1, r5, rl],
+        gain=gain,
+        share_early=s1,
+        share_late=s5,
+    )
+
+
+def crit_b3(c: dict, t: Targets = TARGETS) -> dict:
+    """Curve (d): ``b3`` grew gradually (Fig. 4): at the end > at mid-run > at ``t.early`` > at the start."""
+    s, e1, m, e = c["b3"]
+    return _verdict(
+        [(s < e1 < m < e, f"b3 did not grow gradually: {s:.3f} -> {e1:.3f} -> {m:.3f} -> {e:.3f}")],
+        f"b3 {s:.3f} -> {e1:.3f} ({t.early:.0%}) -> {m:.3f} (50 %) -> {e:.3f}",
+        b3=[float(s), float(e1), float(m), float(e)],
+    )
+
+
+def crit_gain(c: dict) -> dict:
+    """Curve (e): the gain from the first to the last window is mostly ``R_dist`` (with c1 = c2,
+    ``R_dist`` gained more than ``R_time``)."""
+    gt = c["last"]["R_time"] - c["first"]["R_time"]
+    gd = c["last"]["R_dist"] - c["first"]["R_dist"]
+    return _verdict(
+        [(gd > gt, f"gain in R_dist {gd:+.3f} <= gain in R_time {gt:+.3f} (first -> last window)")],
+        f"gains first -> last window: R_dist {gd:+.3f}, R_time {gt:+.3f}",
+        gain_time=float(gt),
+        gain_dist=float(gd),
+    )
+
+
+def curve_verdicts(c: dict, t: Targets = TARGETS) -> dict[str, dict]:
+    """Fig. 3's shape, (a)-(e) of :data:`CURVE_LABELS`, for one seed's :func:`curve`."""
+    return {"a": crit_first(c, t), "b": crit_last(c, t), "c": crit_rise(c, t), "d": crit_b3(c, t), "e": crit_gain(c)}

@@ -36,6 +36,7 @@ from pathplan.config import Experiment
 from pathplan.core.objective import Scene, collision_term
 from pathplan.core.records import EpisodeBatch
 from pathplan.errors import PathplanError
+from pathplan.fast.argmin import argmin_chunk
 from pathplan.fast.chunk import learn_chunk
 from pathplan.fast.structs import Candidates, Cells, Learning, Outputs, RewardParams, State, Tables, Work, World
 
@@ -151,6 +152,36 @@ class ChunkRunner:
     def table_cells(self) -> int:
         return self.tables.nx * self.tables.ny
 
+    def _reward_params(self, experiment: Experiment) -> RewardParams:
+        rw = experiment.reward
+        return RewardParams(
+            float(rw.c1), float(rw.c2),
+            float(rw.time.alpha), float(rw.time.beta), float(rw.time.gamma), float(rw.time.delta),
+            float(rw.dist.alpha), float(rw.dist.beta), float(rw.dist.gamma), float(rw.dist.delta),
+        )  # fmt: skip
+
+    def deterministic(self, experiment: Experiment, weights: np.ndarray) -> EpisodeBatch:
+        """The argmin path (``learn.evaluate.deterministic``, Figs. 5-6) for each row of ``weights``
+        (n, 3) or (3,), compiled (:mod:`pathplan.fast.argmin`): row ``i`` of the batch is the path
+        at ``weights[i]``; ``eligibility`` is NaN (not computed). Global weights only."""
+        b = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=float)))
+        if b.ndim != 2 or b.shape[1] != 3:
+            raise PathplanError(f"fast path: deterministic weights must be (n, 3), got {b.shape}")
+        if self.scene.n_cells > 1:
+            raise PathplanError("fast path: the compiled deterministic rollout takes global weights, not a field")
+        out = EpisodeBatch.empty(len(b), self.scene.max_steps)
+        outputs = Outputs(*(getattr(out, name) for name in Outputs._fields))
+        work = Work.empty(len(self.candidates.vx))
+        rp = self._reward_params(experiment)
+        failed = argmin_chunk(self.tables, self.candidates, self.world, rp, b, outputs, work)
+        if failed:
+            raise PathplanError(
+                f"weights: E_v = b·E is not finite for {failed} of {len(b)} weight vectors "
+                "(use weights of a sane magnitude, e.g. below 1e6)"
+            )
+        out.n = len(b)
+        return out
+
     def __call__(self, scene: Scene, experiment: Experiment, state, uniforms: np.ndarray, out: EpisodeBatch) -> None:
         if scene is not self.scene:
             raise PathplanError("fast path: this runner was tabulated for another scene; call make_runner again")
@@ -160,12 +191,8 @@ class ChunkRunner:
             raise PathplanError(f"fast path: uniforms must be (n, {scene.max_steps}), got {uniforms.shape}")
         if n > out.capacity or out.max_steps != scene.max_steps:
             raise PathplanError(f"fast path: batch buffer too small ({out.capacity} rows) for {n} episodes")
-        lp, rw = experiment.learning, experiment.reward
-        rp = RewardParams(
-            float(rw.c1), float(rw.c2),
-            float(rw.time.alpha), float(rw.time.beta), float(rw.time.gamma), float(rw.time.delta),
-            float(rw.dist.alpha), float(rw.dist.beta), float(rw.dist.gamma), float(rw.dist.delta),
-        )  # fmt: skip
+        lp = experiment.learning
+        rp = self._reward_params(experiment)
         learning = Learning(
             float(experiment.policy.temperature),
             float(lp.epsilon),
