@@ -94,7 +94,11 @@ def main() -> int:
             Path(args.readme).write_text(new)
     print(text)
     ok = all(all(r.criteria().values()) for r in results)
-    print("all four criteria met for every seed" if ok else "some criteria are not met (see the table)")
+    print(
+        "the four findings and Fig. 3's shape (a)-(e) met for every seed"
+        if ok
+        else "some criteria are not met (see the table)"
+    )
     print(f"figures and table in {docs}/")
     return 0
 

@@ -20,13 +20,13 @@ The paper's four findings are judged by pathplan.analysis.findings (the same che
 Stochastic episodes (criterion 2, the predictor g, the learning runs) go through learn.run with a chunk
 runner: ``kernels`` (pathplan.fast.make_runner, the project's compiled path; always used for
 criteria 1-2) or ``reference`` (learn.reference_chunk; slow: ~20 ms per episode) for the learning runs.
-Deterministic paths (criteria 1 and 4) are evaluate.deterministic, the NumPy argmin rollout.
+Deterministic paths (criteria 1 and 4) are the compiled argmin rollout (ChunkRunner.deterministic,
+pathplan/fast/argmin.py), the same paths as evaluate.deterministic step for step (tests/test_fast_argmin.py).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import time
@@ -51,11 +51,23 @@ EXPERIMENT = "experiments/paper.yaml"
 
 
 # ------------------------------------------------------------------------------ scoring
+def dets(runner, exp: Experiment, weights) -> list[dict]:
+    """The deterministic paths' outcomes (criteria 1 and 4), one per row of ``weights``, compiled."""
+    b = runner.deterministic(exp, np.atleast_2d(np.asarray(weights, float)))
+    return [
+        {
+            "arrival": b.arrival_time(i),
+            "collisions": b.collision_steps(i),
+            "clearance": float(b.min_clearance[i]),
+            "steps": int(b.steps[i]),
+        }
+        for i in range(b.n)
+    ]
+
+
 def det(scene: Scene, exp: Experiment, weights) -> dict:
-    """The deterministic path's outcome (criteria 1 and 4)."""
-    ep = evaluate.deterministic(scene, exp, np.asarray(weights, float))
-    cs = [int(t) for t in ep.collision_steps]
-    return {"arrival": ep.arrival_time, "collisions": cs, "clearance": float(ep.min_clearance), "steps": int(ep.steps)}
+    """The deterministic path's outcome at one weight vector."""
+    return dets(kernels.make_runner(scene, exp), exp, weights)[0]
 
 
 def c4(det0: dict, det1: dict) -> dict:
@@ -82,19 +94,14 @@ def quick(world: World, exp, n: int = 2000, seed: int = 12345) -> dict:
     expected update per episode at b0 (mean R * sum_t e_k, over the same n)."""
     scene = Scene.build(world, exp)
     b0 = exp.objective.weights
-    det0 = det(scene, exp, b0)
-    o = evaluate.episodes_at(scene, exp, b0, n, seed, kernels.make_runner(scene, exp))
+    rn = kernels.make_runner(scene, exp)
+    det0, *probes = dets(rn, exp, [b0, *LEARNED_PROBE])
+    o = evaluate.episodes_at(scene, exp, b0, n, seed, rn)
     c1, c2 = sc.crit1(det0["arrival"], det0["collisions"]), sc.crit2(o["R"].mean())
     c2["se"] = float(o["R"].std(ddof=1) / np.sqrt(n)) if n > 1 else float("nan")
     c2["n"] = n
-    # Cheap criterion-4 probe: how many typical learned weights (from proxies) pass. Criterion 4 needs
-    # arrival no later than det0's, so the probe paths stop there: the same verdicts, fewer NumPy steps.
-    a0 = det0["arrival"]
-    horizon = scene if a0 is None else dataclasses.replace(scene, max_steps=min(scene.max_steps, a0))
-    probe = 0
-    for bl in LEARNED_PROBE:
-        probe += int(c4(det0, det(horizon, exp, bl))["ok"])
-    probe = round(10 * probe / len(LEARNED_PROBE))  # 0..10
+    # Cheap criterion-4 probe: how many typical learned weights (from proxies) pass (compiled paths).
+    probe = round(10 * sum(int(c4(det0, d)["ok"]) for d in probes) / len(LEARNED_PROBE))  # 0..10
     g, ge = expected_update(o["R"], o["eligibility"])
     return {
         "c1": c1,
@@ -133,8 +140,9 @@ def learn_one(args: tuple) -> dict:
     learn.run(scene, exp, st, episodes, runner=rn, chunk=1000, on_chunk=sink)
     R, Rt, Rd, B = (np.concatenate([c[i] for c in chunks]) for i in range(4))
     secs = time.time() - t0
-    det0 = det(scene, exp, exp.objective.weights)
-    det1 = det(scene, exp, B[-1])
+    det0, det1 = dets(
+        rn if runner == "kernels" else kernels.make_runner(scene, exp), exp, [exp.objective.weights, B[-1]]
+    )
     win = sc.windows(R, Rt, Rd)
     b3 = sc.b3_course(exp.objective.weights[2], B)
     blk = sc.TARGETS.window if episodes >= 10 * sc.TARGETS.window else max(1, episodes // 10)

@@ -123,3 +123,36 @@ def perturb(p: dict, rng: np.random.Generator, sigma: float) -> dict:
         for fx, off, r in q["discs"]
     ]
     return q
+
+
+def sample_room(rng: np.random.Generator) -> dict:
+    """A member of the second family (docs/world-search.md, "Fig. 3's shape"): a room of about
+    435 x 345, the robot at rest within L = 15 of two walls (so that at b0 the wall's repulsion
+    breaks the tie between moving at the goal and standing still, docs/model.md section 10), the
+    goal 230-330 away, one acute triangular spike whose tip is near the start-goal line, at most
+    one box and one disc beside it, ``v_max`` 10-15, goal radius 2-10."""
+    W, H = int(rng.integers(400, 471)), int(rng.integers(310, 381))
+    sx, sy = int(rng.integers(5, 15)), int(rng.integers(5, 15))
+    D, th = rng.uniform(230, 330), math.radians(rng.uniform(20, 65))
+    gx = int(np.clip(round(sx + D * math.cos(th)), 20, W - 20))
+    gy = int(np.clip(round(sy + D * math.sin(th)), 20, H - 20))
+    p = {"W": W, "H": H, "sx": sx, "sy": sy, "gx": gx, "gy": gy, "v0": [0, 0]}
+    p["vmax"] = int(rng.choice([10, 12, 15]))
+    p["gr"] = round(float(rng.uniform(2, 10)) * 2) / 2
+    p.update(
+        f=float(rng.uniform(0.35, 0.85)),
+        off=float(rng.uniform(-12, 12)),
+        ang=float(rng.uniform(-40, 40)),
+        slen=float(rng.uniform(30, 120)),
+        swid=float(rng.uniform(4, 20)),
+    )
+    p["boxes"] = [
+        (float(rng.uniform(0.2, 0.8)), float(rng.choice([-1, 1]) * rng.uniform(20, 70)), float(rng.uniform(20, 60)),
+         float(rng.uniform(20, 60)))
+        for _ in range(int(rng.integers(0, 2)))
+    ]  # fmt: skip
+    p["discs"] = [
+        (float(rng.uniform(0.2, 0.85)), float(rng.choice([-1, 1]) * rng.uniform(20, 60)), float(rng.uniform(8, 25)))
+        for _ in range(int(rng.integers(0, 2)))
+    ]
+    return p

@@ -238,3 +238,26 @@ def test_e_gain_mostly_R_dist():
     # R_time and R_dist both gain 3.5: equal gains fail
     v = f.crit_gain(_curve(R_time=(6.0, 6.5, 8.0, 9.5), R_dist=(2.5, 3.5, 5.0, 6.0)))
     assert not v["ok"] and v["gain_time"] == pytest.approx(v["gain_dist"])
+
+
+def test_seed_result_with_a_curve_judges_fig3s_shape_too():
+    r = SeedResult(
+        seed=0,
+        run_dir=None,
+        episodes=N,
+        window=W,
+        wall_seconds=None,
+        initial=[1.0, 1.0, 1.0],
+        final=[1.1, 0.6, 2.0],
+        before=BEFORE,
+        first=BEFORE,
+        last=LAST,
+        b3=(1.0, 1.5, 2.0),
+        det_before={"arrival_time": 21, "collision_steps": [15]},
+        det_after={"arrival_time": 21, "collision_steps": []},
+        curve=_curve(R=(8.44, 9.07, 9.24, 9.32)),  # the old fig1's step
+    )
+    v = r.verdicts()
+    assert list(v) == [1, 2, 3, 4, "a", "b", "c", "d", "e"]
+    assert [v[k]["ok"] for k in "abcde"] == [False, False, False, True, True]
+    assert list(r.criteria()) == [*f.LABELS.values(), *f.CURVE_LABELS.values()]

@@ -32,20 +32,26 @@ class SeedResult:
     b3: tuple[float, float, float]  # at the start, the midpoint and the end
     det_before: dict  # learn.evaluate.describe of the deterministic path at the initial weights
     det_after: dict  # ... at the learned weights
+    curve: dict | None = None  # findings.curve of the run: Fig. 3's shape, judged as (a)-(e)
 
-    def verdicts(self) -> dict[int, dict]:
-        """The paper's four findings for this seed (:mod:`pathplan.analysis.findings`)."""
+    def verdicts(self) -> dict[int | str, dict]:
+        """The paper's four findings for this seed (:mod:`pathplan.analysis.findings`), then
+        Fig. 3's shape (a)-(e) where the run's curve is known."""
         b, a = self.det_before, self.det_after
-        return {
+        out: dict[int | str, dict] = {
             1: findings.crit1(b["arrival_time"], b["collision_steps"]),
             2: findings.crit2(self.before["R"]),
             3: findings.crit3(self.last, self.before, self.b3),
             4: findings.crit4(b["arrival_time"], a["arrival_time"], a["collision_steps"]),
         }
+        if self.curve is not None:
+            out.update(findings.curve_verdicts(self.curve))
+        return out
 
     def criteria(self) -> dict[str, bool]:
-        """``{label: ok}`` of :meth:`verdicts`, labelled by ``findings.LABELS``."""
-        return {findings.LABELS[k]: v["ok"] for k, v in self.verdicts().items()}
+        """``{label: ok}`` of :meth:`verdicts`, labelled by ``findings.LABELS`` and ``CURVE_LABELS``."""
+        labels = {**findings.LABELS, **findings.CURVE_LABELS}
+        return {labels[k]: v["ok"] for k, v in self.verdicts().items()}
 
 
 def _ms(values: list[float], nd: int = 2) -> str:
@@ -66,6 +72,26 @@ def _times(results: list[SeedResult], key: str, field: str) -> str:
     return " / ".join(vals) if len(set(vals)) > 1 else vals[0]
 
 
+def _curve_rows(results: list[SeedResult], w: int) -> list[tuple[str, str, str]]:
+    """Fig. 3 between its ends: the windows at 10 % and at half of the run (the paper gives no number)."""
+    if any(r.curve is None for r in results):
+        return []
+    return [
+        (
+            f"mean R, {w:,} episodes ending at {frac} of the run",
+            '(Fig. 3, lost; "increased ... as the learning proceeds")',
+            _ms([r.curve[key]["R"] for r in results]),
+        )
+        for key, frac in (("early", "10 %"), ("mid", "50 %"))
+    ]
+
+
+def _b3_early_row(results: list[SeedResult]) -> list[tuple[str, str, str]]:
+    if any(r.curve is None for r in results):
+        return []
+    return [("b3 at 10 % of the run", "(Fig. 4, lost)", _ms([r.curve["b3"][1] for r in results], 3))]
+
+
 def table(results: list[SeedResult], bench_seconds: float | None = None, machine: str = "", workers: int = 1) -> str:
     """Paper vs this project, as Markdown (mean ± sd over seeds; per-seed values joined by /),
     then one row of verdicts per seed."""
@@ -80,6 +106,7 @@ def table(results: list[SeedResult], bench_seconds: float | None = None, machine
             _ms([r.before["R"] for r in results]),
         ),
         (f"mean R, first {w:,} learning episodes", "(Fig. 3, lost)", _ms([r.first["R"] for r in results])),
+        *_curve_rows(results, w),
         (f"mean R, last {w:,} episodes", "8.17", _ms([r.last["R"] for r in results])),
         (
             "R_time, before → last",
@@ -98,6 +125,7 @@ def table(results: list[SeedResult], bench_seconds: float | None = None, machine
             '(Fig. 4, lost; "grew gradually")',
             f"{_ms([r.b3[1] for r in results], 3)} → {_ms([r.b3[2] for r in results], 3)}",
         ),
+        *_b3_early_row(results),
         (
             "collision of the unlearned deterministic path",
             "t = 15",
@@ -125,8 +153,9 @@ def table(results: list[SeedResult], bench_seconds: float | None = None, machine
     ]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     lines.append("")
-    lines.append("| seed | " + " | ".join(findings.LABELS.values()) + " |")
-    lines.append("| --- |" + " --- |" * len(findings.LABELS))
+    labels = list(results[0].criteria())
+    lines.append("| seed | " + " | ".join(labels) + " |")
+    lines.append("| --- |" + " --- |" * len(labels))
     for r in results:
         lines.append(f"| {r.seed} | " + " | ".join("yes" if ok else "**no**" for ok in r.criteria().values()) + " |")
     return "\n".join(lines) + "\n"

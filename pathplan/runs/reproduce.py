@@ -63,6 +63,7 @@ def summarise(run_dir: Path, window: int, before_episodes: int = 10_000) -> Seed
         first=win["first"],
         last=win["last"],
         b3=findings.b3_course(b0[2], log.b_after),
+        curve=findings.curve(log.R, log.R_time, log.R_dist, log.b_after, b0[2], window),
         det_before=describe(deterministic(scene, exp, np.asarray(weights["initial"], float))),
         det_after=describe(deterministic(scene, exp, np.asarray(weights["final"], float))),
     )
