@@ -18,6 +18,8 @@ stochastic episodes cost. The predictors of a slow but real learning signal (sta
   episode over epsilon, Eq. 13/16) and its standard error; ``t3 = g3 / g_se3``.
   ``10^6 * eps * g3 = 10 g3`` is b3's drift over a run at b0's gradient: Fig. 3's slow rise needs it
   small but real (about 0.05 < g3 < 1.5 with t3 > 2);
+* ``p_good``: the fraction of episodes at b0 with R >= 8 (safe and quick): the rare successes
+  whose correlation with the eligibility is the learning signal, when most episodes collide;
 * ``R_up``: mean R at b = (1, 1, 2): what more repulsion would earn, the curve's reachable height;
 * ``p4``: criterion 4 over 64 typical learned weights (the fraction that give a collision-free
   path arriving no later), with the compiled argmin paths.
@@ -116,6 +118,7 @@ def screen_one(p: dict, exp, n: int = 1000, seed: int = 12345) -> dict:
         "R_time": float(o["R_time"].mean()),
         "R_dist": float(o["R_dist"].mean()),
         "pcol": float(o["collided"].mean()),
+        "p_good": float((o["R"] >= 8.0).mean()),
         "N": float(o["steps"].mean()),
         "g": g.tolist(),
         "g_se": ge.tolist(),
