@@ -1,7 +1,9 @@
-"""The parametrised family of candidate worlds that scripts/search_world.py searches (docs/world-search.md).
+"""The parametrised families of candidate worlds that scripts/search_world.py and scripts/search_fig3.py
+search (docs/world-search.md).
 
 A member is a dict of parameters; :func:`family` turns it into a world dict (YAML-ready),
-:func:`sample_params` draws one at random, :func:`perturb` a neighbour for a local search.
+:func:`sample_params` draws one at random (the first search's square rooms), :func:`sample_room` one of
+the second search's rooms, :func:`perturb` a neighbour for a local search.
 """
 
 from __future__ import annotations
