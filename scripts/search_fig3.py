@@ -9,6 +9,8 @@ file read by the next:
     .venv/bin/python scripts/search_fig3.py proxy /tmp/fig3/screen.jsonl --top 30 --out /tmp/fig3/proxy.jsonl
     # 3. full runs (10^6 episodes, seeds 0-2) judged by the curve checks (a)-(e) and criteria 1-4
     .venv/bin/python scripts/search_fig3.py full /tmp/fig3/proxy.jsonl --top 3 --out /tmp/fig3/full.jsonl
+    # the window means of full runs against the paper's two numbers
+    .venv/bin/python scripts/search_fig3.py plot /tmp/fig3/full.jsonl --out docs/fig3_search_switch.png
 
 Everything at b0 and every deterministic path goes through the compiled kernel
 (``ChunkRunner.deterministic`` for the argmin paths), so a screened world costs about what its
@@ -201,13 +203,39 @@ def main() -> None:
     a3.add_argument("--top", type=int, default=3)
     a3.add_argument("--seeds", default="0,1,2")
     a3.add_argument("--episodes", type=int, default=1_000_000)
-    for a in (a1, a2, a3):
+    a4 = sub.add_parser("plot")
+    a4.add_argument("runs")
+    for a in (a1, a2, a3, a4):
         a.add_argument("--out", required=True)
         a.add_argument("--experiment", default=EXPERIMENT)
     args = ap.parse_args()
     exp = load_experiment(args.experiment)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
+
+    if args.cmd == "plot":
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
+        for r in _read(args.runs):
+            w = np.asarray(r["windows"])
+            x = (np.arange(len(w)) + 1) * r["episodes"] / len(w)
+            label = f"seed {r['seed']}"
+            ax.plot(x, w, label=label)
+            bx.plot(x, [b[2] for b in r["b"]], label=label)
+        ax.axhline(4.35, color="grey", ls=":", label="paper: 4.35 before learning")
+        ax.axhline(8.17, color="grey", ls="--", label="paper: 8.17 at the end")
+        ax.set(xlabel="episode", ylabel="mean R per 10,000 episodes", title="R (Fig. 3's quantity)")
+        bx.set(xlabel="episode", ylabel="b3", title="b3 (Fig. 4's)")
+        ax.legend(fontsize=8)
+        bx.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out, dpi=110)
+        print(f"wrote {out}")
+        return
 
     if args.cmd == "screen":
         rng = np.random.default_rng(args.seed)

@@ -79,7 +79,7 @@ def _curve_rows(results: list[SeedResult], w: int) -> list[tuple[str, str, str]]
     return [
         (
             f"mean R, {w:,} episodes ending at {frac} of the run",
-            '(Fig. 3, lost; "increased ... as the learning proceeds")',
+            "(Fig. 3, lost)",
             _ms([r.curve[key]["R"] for r in results]),
         )
         for key, frac in (("early", "10 %"), ("mid", "50 %"))
