@@ -20,7 +20,7 @@ import typer.core
 from rich.markup import escape
 
 import pathplan
-from pathplan.cli import bench, inspect, learn, plan, sweep, worlds
+from pathplan.cli import bench, inspect, learn, plan, sweep, tune, worlds
 from pathplan.cli.console import clip, err, out
 from pathplan.errors import PathplanError
 
@@ -93,6 +93,7 @@ def reports(fn: Callable) -> Callable:
 for command in (plan.plan, learn.learn, inspect.evaluate, inspect.plot, inspect.replay, bench.bench):
     app.command()(reports(command))
 app.command()(reports(sweep.sweep))
+app.command()(reports(tune.tune))
 app.add_typer(worlds.group(reports), name="worlds")
 
 
