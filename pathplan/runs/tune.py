@@ -313,14 +313,21 @@ def tune(
     return result
 
 
-def estimate_seconds(ws: scoring.Worlds, spec: Spec, probe: int = 300) -> float:
-    """Projected wall time of the tune and its held-out scoring, from a short probe on every world."""
+def estimate_seconds(ws: scoring.Worlds, spec: Spec, probe: int = 500) -> float:
+    """Projected wall time of the tune and its held-out scoring, from a short probe on every world.
+
+    The probe scores the experiment's weights; candidates far from them can make longer
+    episodes (a robot that never arrives runs ``max_steps``), so a black-box tune may take
+    up to a few times longer than projected."""
     x0 = np.array(ws.experiment.objective.weights, float)
     s0 = ws.simulated
     ws.score(x0, 1, spec.seed)  # warm-up: compiling, caches
-    t0 = time.perf_counter()
-    ws.score(x0, probe, spec.seed + 1)
-    per_episode = (time.perf_counter() - t0) / (probe * len(ws))
+    times = []
+    for k in range(2):  # the faster of two: a busy machine's hiccup is not the tune's speed
+        t0 = time.perf_counter()
+        ws.score(x0, probe, spec.seed + 1 + k)
+        times.append(time.perf_counter() - t0)
+    per_episode = min(times) / (probe * len(ws))
     ws.simulated = s0  # the probe is not the tune's
     budget = spec.budget if spec.method != "fixed" else 0
     held = (len(checkpoints(budget)) + 1) * spec.holdout * len(ws)  # an upper bound: repeated weights are scored once

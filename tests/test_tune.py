@@ -1,0 +1,234 @@
+"""`pathplan tune`: equal budgets, reproducibility, held-out scores that `evaluate` reproduces, bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from runs_helpers import SMALL, invoke, refused, snapshot
+
+from pathplan import config
+from pathplan.analysis import tune_report
+from pathplan.learn import tuners
+from pathplan.learn.budget import Budget, BudgetExceeded
+from pathplan.learn.scoring import Worlds
+from pathplan.runs import tune as tn
+from pathplan.runs.executors import LocalPool
+
+SMALL2 = SMALL.replace("name: small", "name: small2").replace(
+    "[28, 14], [34, 21], [27, 24]", "[24, 22], [33, 26], [26, 30]"
+)
+BLACK_BOX = ("random", "cma", "tpe")
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    d = tmp_path_factory.mktemp("tune")
+    (d / "small.yaml").write_text(SMALL)
+    (d / "small2.yaml").write_text(SMALL2)
+    worlds = [config.load_world(d / "small.yaml"), config.load_world(d / "small2.yaml")]
+    e = config.load_experiment("paper")
+    return d, worlds, e, {1: Worlds(worlds[:1], e), 2: Worlds(worlds, e)}
+
+
+def _tune(setup, method, budget, out, n_worlds=1, seed=0, **kw):
+    d, worlds, e, prepared = setup
+    spec = tn.Spec(method, budget, seed, n=kw.pop("n", 50), holdout=kw.pop("holdout", 200), **kw)
+    return tn.tune(worlds[:n_worlds], e, spec, out, prepared=prepared[n_worlds], plots=False)
+
+
+def _trace(out: Path) -> list[dict]:
+    with open(out / "trace.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_budget_refuses_to_be_exceeded():
+    b = Budget(100)
+    b.charge(60)
+    assert b.can(40) and not b.can(41)
+    with pytest.raises(BudgetExceeded):
+        b.charge(41)
+    assert b.used == 60
+    b.charge(40)
+    assert b.left == 0
+
+
+@pytest.mark.parametrize("method", ["reinforce", *BLACK_BOX, "fixed"])
+@pytest.mark.parametrize("n_worlds", [1, 2])
+def test_the_budget_is_never_exceeded(setup, tmp_path, method, n_worlds):
+    budget = 1075  # not a multiple of a score's cost, nor of a REINFORCE turn
+    res = _tune(setup, method, budget, tmp_path / "t", n_worlds)
+    rows = _trace(tmp_path / "t")
+    assert res.used <= budget
+    assert res.simulated == res.used  # counted by the runners themselves, held-out excluded
+    if method == "fixed":
+        assert res.used == 0 and rows == []
+        return
+    assert int(rows[-1]["episodes_used"]) == res.used
+    used = [int(r["episodes_used"]) for r in rows]
+    assert used == sorted(used) and used[-1] <= budget
+    if method == "reinforce":
+        assert res.used == budget
+    else:  # every score costs n episodes on every world; the rest of the budget is left unused
+        cost = 50 * n_worlds
+        assert res.used == cost * len(rows) and budget - res.used < cost
+
+
+@pytest.mark.parametrize("method", ["reinforce", *BLACK_BOX, "fixed"])
+def test_the_same_seed_gives_the_same_result(setup, tmp_path, method):
+    a = _tune(setup, method, 1200, tmp_path / "a", seed=3)
+    b = _tune(setup, method, 1200, tmp_path / "b", seed=3)
+    assert a.weights == b.weights and a.holdout == b.holdout
+    assert (tmp_path / "a/trace.csv").read_bytes() == (tmp_path / "b/trace.csv").read_bytes()
+    assert (tmp_path / "a/holdout.csv").read_bytes() == (tmp_path / "b/holdout.csv").read_bytes()
+    if method != "fixed":
+        c = _tune(setup, method, 1200, tmp_path / "c", seed=4)
+        assert c.weights != a.weights
+
+
+def test_reinforce_on_one_world_is_pathplan_learn_bit_for_bit(setup, tmp_path):
+    d = setup[0]
+    res = invoke("learn", d / "small.yaml", "-n", 2500, "--seed", 2, "--out", tmp_path / "run", "-q", "--no-plots")
+    assert res.exit_code == 0, res.output
+    learned = json.loads((tmp_path / "run/weights.json").read_text())["final"]
+    assert _tune(setup, "reinforce", 2500, tmp_path / "t", seed=2).weights == learned
+
+
+def test_black_box_returns_its_best_scored_candidate_and_stays_in_the_box(setup, tmp_path):
+    for method in BLACK_BOX:
+        res = _tune(setup, method, 1500, tmp_path / method, box=(0.1, 10.0))
+        rows = _trace(tmp_path / method)
+        scores = [float(r["score"]) for r in rows]
+        w = np.array([[float(r[k]) for k in ("b1", "b2", "b3")] for r in rows])
+        assert ((w >= 0.1) & (w <= 10.0)).all()
+        assert res.weights == w[int(np.argmax(scores))].tolist()  # the first of equal best scores
+
+
+def test_holdout_csv_starts_at_the_experiments_weights_and_ends_at_the_returned_ones(setup, tmp_path):
+    res = _tune(setup, "cma", 4000, tmp_path / "t")
+    with open(tmp_path / "t/holdout.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["episodes_used"]) for r in rows] == [0, 1000, 3000, 4000]
+    assert [float(rows[0][k]) for k in ("b1", "b2", "b3")] == [1.0, 1.0, 1.0]
+    assert [float(rows[-1][k]) for k in ("b1", "b2", "b3")] == res.weights
+    assert float(rows[-1]["R"]) == res.holdout["R"]
+
+
+def test_checkpoints_and_tpe_trial_cap():
+    assert tn.checkpoints(10_000) == [0, 1000, 3000, 10_000]
+    assert tn.checkpoints(500) == [0, 500]
+    assert tn.checkpoints(30_001) == [0, 1000, 3000, 10_000, 30_000, 30_001]
+    assert tuners.episodes_per_eval("tpe", 100, 10**6, 1) == 5000  # 200 trials
+    assert tuners.episodes_per_eval("tpe", 100, 10**4, 1) == 100
+    assert tuners.episodes_per_eval("cma", 100, 10**6, 1) == 100
+
+
+def _eval_R(world, exp, weights, n, seed) -> float:
+    w = ",".join(repr(x) for x in weights)
+    res = invoke("evaluate", world, "-e", exp, "--weights", w, "--episodes", n, "--seed", seed, "--json")
+    assert res.exit_code == 0, res.output
+    return json.loads(res.output)["weights"]["stochastic"]["R"]["mean"]
+
+
+def test_pathplan_evaluate_reproduces_the_held_out_score_exactly(setup, tmp_path):
+    d = setup[0]
+    res = invoke(
+        "tune", d / "small.yaml", d / "small2.yaml", "--method", "random", "--budget", 400, "-n", 50,
+        "--holdout", 300, "--seed", 5, "--out", tmp_path / "t", "-q", "--no-plots",
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    doc = json.loads((tmp_path / "t/result.json").read_text())
+    assert doc["holdout"]["seed"] == 5 + tn.HOLDOUT_OFFSET
+    per = [
+        _eval_R(d / f, tmp_path / "t/experiment.yaml", doc["weights"], 300, doc["holdout"]["seed"])
+        for f in ("small.yaml", "small2.yaml")
+    ]
+    assert per == [doc["holdout"]["per_world"][k]["R"] for k in ("small", "small2")]
+    assert doc["holdout"]["R"] == float(np.mean(per))
+
+
+def test_a_process_pool_scores_as_this_process_does(setup, tmp_path):
+    d, worlds, e, prepared = setup
+    spec = tn.Spec("random", 200, 1, n=50, holdout=100)
+    here = tn.tune(worlds, e, spec, tmp_path / "a", plots=False)
+    pool = tn.tune(worlds, e, spec, tmp_path / "b", LocalPool(2), plots=False)
+    assert pool.weights == here.weights and pool.used == here.used == pool.simulated == 200
+    assert (tmp_path / "a/trace.csv").read_bytes() == (tmp_path / "b/trace.csv").read_bytes()
+
+
+def test_the_cli_writes_a_tune_directory_with_a_figure(setup, tmp_path):
+    d = setup[0]
+    res = invoke(
+        "tune", d / "small.yaml", "--method", "tpe", "--budget", 300, "-n", 50, "--holdout", 100, "-o", tmp_path / "t"
+    )
+    assert res.exit_code == 0, res.output
+    for f in (
+        "tune.json",
+        "trace.csv",
+        "holdout.csv",
+        "result.json",
+        "fig_tune.png",
+        "experiment.yaml",
+        "worlds/00-small.yaml",
+    ):
+        assert (tmp_path / "t" / f).is_file(), f
+    assert "held-out R" in res.output and "about" in res.output
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--method", "gradient"], ["--method gradient", "unknown method", "reinforce, random, cma, tpe"]),
+        (["--method", "cma", "--budget", 40], ["--budget 40", "smaller than one evaluation"]),
+        (["--method", "random", "--budget", 0], ["--budget 0"]),
+        (["--method", "tpe", "--box", "1,1"], ["--box 1,1", "empty or inverted"]),
+        (["--method", "random", "--box", "10,0.1"], ["--box 10,0.1", "empty or inverted"]),
+        (["--method", "random", "--box", "-1,10"], ["--box -1,10"]),
+        (["--method", "random", "--box", "a,b"], ["--box a,b", "LO,HI"]),
+        (["--method", "cma", "--box", "2,10"], ["--box 2,10", "outside"]),
+        (["--method", "random", "--episodes-per-eval", 0], ["--episodes-per-eval 0", "at least 1"]),
+        (["--method", "random", "--holdout", 1], ["--holdout 1"]),
+        (["--method", "random", "--workers", 0], ["--workers"]),
+    ],
+)
+def test_bad_input_is_exit_2_naming_the_option_and_nothing_is_written(setup, tmp_path, args, words):
+    d = setup[0]
+    res = invoke(
+        "tune",
+        d / "small.yaml",
+        "-n" if "--episodes-per-eval" not in args else "--quiet",
+        *(["50"] if "--episodes-per-eval" not in args else []),
+        *args,
+        "-o",
+        tmp_path / "t",
+        "-q",
+    )
+    refused(res, *words)
+    assert not (tmp_path / "t").exists()
+
+
+def test_an_existing_tune_is_never_overwritten(setup, tmp_path):
+    d = setup[0]
+    args = ("tune", d / "small.yaml", "--method", "fixed", "--holdout", 100, "-o", tmp_path / "t", "-q", "--no-plots")
+    assert invoke(*args).exit_code == 0
+    before = snapshot(tmp_path / "t")
+    refused(invoke(*args), f"--out {tmp_path / 't'}", "already holds a tune")
+    assert snapshot(tmp_path / "t") == before
+
+
+def test_episodes_to_95_percent_and_the_table_on_hand_built_tunes():
+    curve_a = [(0, 4.0, 0.1), (1000, 8.0, 0.1), (3000, 9.6, 0.1), (10_000, 10.0, 0.1)]
+    curve_b = [(0, 4.0, 0.1), (1000, 9.0, 0.1), (3000, 9.0, 0.1), (10_000, 9.0, 0.1)]
+    assert tune_report.episodes_to(curve_a, 9.5) == 3000 and tune_report.episodes_to(curve_b, 9.5) is None
+    tunes = [
+        {"worlds": "w", "budget": 10_000, "method": "cma", "seed": 0, "R": 10.0, "wall": 2.0, "curve": curve_a},
+        {"worlds": "w", "budget": 10_000, "method": "random", "seed": 0, "R": 9.0, "wall": 1.0, "curve": curve_b},
+        {"worlds": "w", "budget": 10_000, "method": "random", "seed": 1, "R": 8.0, "wall": 3.0, "curve": curve_b},
+    ]
+    rows = {r["method"]: r for r in tune_report.summary_rows(tunes)}
+    assert rows["cma"]["to95"] == (3000, 1, 1) and rows["random"]["to95"] == (None, 0, 2)
+    md = tune_report.markdown(list(rows.values()))
+    assert "| w | 10,000 | random | 8.50 ± 0.71 | not reached (0/2) | 2.0 |" in md
