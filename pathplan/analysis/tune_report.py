@@ -46,7 +46,8 @@ def curve_figure(curves: dict[str, list], png: Path, title: str = "", budget: in
             continue
         xs = sorted(set.intersection(*(set(p[0] for p in c) for c in cs)))
         ys = np.array([[dict((p[0], p[1]) for p in c)[x] for x in xs] for c in cs])
-        xp = np.maximum(xs, xmax / 1e4 if xmax else 1)  # 0 episodes drawn at the left edge of the log axis
+        positive = [x for x in xs if x > 0] or [xmax or 1]
+        xp = np.maximum(xs, min(positive) / 3)  # 0 episodes drawn a third of the first checkpoint, on the log axis
         ax.plot(
             xp, ys.mean(axis=0), marker="o", ms=3, color=color, label=f"{method} ({len(cs)} seed{'s' * (len(cs) > 1)})"
         )
@@ -54,7 +55,7 @@ def curve_figure(curves: dict[str, list], png: Path, title: str = "", budget: in
             sd = ys.std(axis=0, ddof=1)
             ax.fill_between(xp, ys.mean(axis=0) - sd, ys.mean(axis=0) + sd, color=color, alpha=0.15, lw=0)
     ax.set_xscale("log")
-    ax.set_xlabel("episodes used (first point: before any)")
+    ax.set_xlabel("episodes used (first point: 0, before any)")
     ax.set_ylabel("held-out mean R of the weights held")
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
@@ -123,7 +124,8 @@ def markdown(rows: list[dict]) -> str:
     for r in rows:
         med, k, n = r["to95"]
         to95 = f"{med:,} ({k}/{n})" if med is not None else f"not reached (0/{n})"
+        budget = f"{r['budget']:,}" if r["method"] != "fixed" else "- (untuned)"
         lines.append(
-            f"| {r['worlds']} | {r['budget']:,} | {r['method']} | {_ms(r['R'])} | {to95} | {np.mean(r['wall']):.1f} |"
+            f"| {r['worlds']} | {budget} | {r['method']} | {_ms(r['R'])} | {to95} | {np.mean(r['wall']):.1f} |"
         )
     return "\n".join(lines) + "\n"
