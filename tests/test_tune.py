@@ -16,7 +16,7 @@ from pathplan.learn import tuners
 from pathplan.learn.budget import Budget, BudgetExceeded
 from pathplan.learn.scoring import Worlds
 from pathplan.runs import tune as tn
-from pathplan.runs.executors import LocalPool
+from pathplan.runs.executors import LocalPool, RayExecutor, ray_available
 
 SMALL2 = SMALL.replace("name: small", "name: small2").replace(
     "[28, 14], [34, 21], [27, 24]", "[24, 22], [33, 26], [26, 30]"
@@ -156,6 +156,16 @@ def test_a_process_pool_scores_as_this_process_does(setup, tmp_path):
     here = tn.tune(worlds, e, spec, tmp_path / "a", plots=False)
     pool = tn.tune(worlds, e, spec, tmp_path / "b", LocalPool(2), plots=False)
     assert pool.weights == here.weights and pool.used == here.used == pool.simulated == 200
+    assert (tmp_path / "a/trace.csv").read_bytes() == (tmp_path / "b/trace.csv").read_bytes()
+
+
+@pytest.mark.skipif(not ray_available(), reason="Ray is not installed (pip install 'pathplan[ray]')")
+def test_ray_scores_as_this_process_does(setup, tmp_path):
+    d, worlds, e, prepared = setup
+    spec = tn.Spec("cma", 700, 1, n=50, holdout=100)
+    here = tn.tune(worlds[:1], e, spec, tmp_path / "a", plots=False)
+    ray = tn.tune(worlds[:1], e, spec, tmp_path / "b", RayExecutor(2), plots=False)
+    assert ray.weights == here.weights and ray.used == ray.simulated == here.used
     assert (tmp_path / "a/trace.csv").read_bytes() == (tmp_path / "b/trace.csv").read_bytes()
 
 

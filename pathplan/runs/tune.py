@@ -19,6 +19,7 @@ holdout_seed`` reports as the stochastic mean R.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import json
@@ -190,6 +191,24 @@ def _batch_scorer(ws: scoring.Worlds, n: int, seed: int, executor: Any, remote: 
     return batch
 
 
+@contextlib.contextmanager
+def _ray_session(executor: Any):
+    """One local Ray for the whole tune (the executor would start and stop one per batch)."""
+    if getattr(executor, "name", None) != "ray" or executor.workers is None or executor.workers == 1:
+        yield
+        return
+    import ray
+
+    if ray.is_initialized():
+        yield
+        return
+    ray.init(num_cpus=executor.workers, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    try:
+        yield
+    finally:
+        ray.shutdown()
+
+
 def tune(
     worlds: list[World],
     experiment: Experiment,
@@ -248,7 +267,8 @@ def tune(
                 record(ev.index, ev.used, ev.weights, ev.score, held[0].weights)
 
             score_batch = _batch_scorer(ws, n, spec.seed, executor, remote)
-            top = tuners.search(tuner, score_batch, cost, budget, on_eval=on_eval, should_stop=should_stop)
+            with _ray_session(executor):
+                top = tuners.search(tuner, score_batch, cost, budget, on_eval=on_eval, should_stop=should_stop)
             final = top.weights if top is not None else x0
     finally:
         trace.close()
