@@ -11,7 +11,9 @@ stopped early has the cheap parts complete:
 2. suite20 (20 suite worlds all together): budget 1e4, seeds 0-2; held-out 1,000 per world;
 3. each suite world alone: budget 1e4, seeds 0-2; held-out 1,000;
 4. suite20 together at 1e5, seeds 0-2;
-5. fig1 at 1e6, seeds 0-2.
+5. fig1 at 1e6, seeds 0-2;
+6. suite20 together again at 1e4 and 1e5 with 10 episodes per world per score
+   instead of 100 (``suite20-n10``): ten times the scores for the black-box tuners.
 
 The 20 suite worlds are those at 20 evenly spaced difficulty ranks of
 worlds/suite/index.csv (round(linspace(0, 49, 20))). A tune directory without
@@ -56,21 +58,22 @@ def suite20() -> list[Path]:
     return [ROOT / "worlds/suite" / rows[k]["file"] for k in ranks]
 
 
-def plan() -> list[tuple[str, list[Path], int, int]]:
-    """(world-set name, world files, budget, holdout) in the order run."""
+def plan() -> list[tuple[str, list[Path], int, int, int]]:
+    """(world-set name, world files, budget, holdout, n) in the order run."""
     fig1 = [ROOT / "worlds/fig1.yaml"]
     s20 = suite20()
-    out = [("fig1", fig1, b, 10_000) for b in (10_000, 100_000)]
-    out.append(("suite20", s20, 10_000, 1000))
-    out += [(f"alone/{p.stem}", [p], 10_000, 1000) for p in s20]
-    out.append(("suite20", s20, 100_000, 1000))
-    out.append(("fig1", fig1, 1_000_000, 10_000))
+    out = [("fig1", fig1, b, 10_000, N) for b in (10_000, 100_000)]
+    out.append(("suite20", s20, 10_000, 1000, N))
+    out += [(f"alone/{p.stem}", [p], 10_000, 1000, N) for p in s20]
+    out.append(("suite20", s20, 100_000, 1000, N))
+    out.append(("fig1", fig1, 1_000_000, 10_000, N))
+    out += [("suite20-n10", s20, b, 1000, 10) for b in (10_000, 100_000)]  # 10 episodes per world per score
     return out
 
 
 def run(out: Path) -> None:
     e = config.load_experiment("paper")
-    for name, files, budget, holdout in plan():
+    for name, files, budget, holdout, n in plan():
         worlds = [config.load_world(f) for f in files]
         ws = None
         for seed in SEEDS:
@@ -81,7 +84,7 @@ def run(out: Path) -> None:
                 if d.exists():
                     shutil.rmtree(d)  # a stopped tune of this script: run it again
                 ws = ws or Worlds(worlds, e)
-                spec = tn.Spec(method, 0 if method == "fixed" else budget, seed, N, holdout=holdout)
+                spec = tn.Spec(method, 0 if method == "fixed" else budget, seed, n, holdout=holdout)
                 t0 = time.perf_counter()
                 res = tn.tune(worlds, e, spec, d, prepared=ws, plots=False)
                 total = time.perf_counter() - t0
@@ -113,9 +116,36 @@ def records(out: Path) -> list[dict]:
                 "wall": doc["wall_seconds"],
                 "curve": tune_report.read_holdout(f.parent / "holdout.csv"),
                 "dir": f.parent,
+                "collision": doc["holdout"].get("collision_rate"),
+                "arrival": doc["holdout"].get("arrival_rate"),
+                "holdout": (doc["holdout"]["episodes_per_world"], doc["holdout"]["seed"]),
             }
         )
     return recs
+
+
+def fill_rates(recs: list[dict], out: Path) -> None:
+    """Held-out collision and arrival rates of tunes made before result.json held them: the same
+    held-out episodes scored again (cached in OUT/rates.json)."""
+    path = out / "rates.json"
+    cache = json.loads(path.read_text()) if path.exists() else {}
+    worlds: dict[str, Worlds] = {}
+    for r in recs:
+        if r["collision"] is not None:
+            continue
+        key = str(r["dir"].relative_to(out))
+        if key not in cache:
+            if r["worlds"] not in worlds:
+                files = sorted((r["dir"] / "worlds").glob("*.yaml"))
+                e = config.load_experiment(r["dir"] / "experiment.yaml")
+                worlds[r["worlds"]] = Worlds([config.load_world(f) for f in files], e)
+            n, seed = r["holdout"]
+            s = worlds[r["worlds"]].score(np.asarray(r["weights"]), n, seed)
+            if abs(s.mean - r["R"]) > 0:
+                raise AssertionError(f"{key}: held-out R {s.mean} scored again, {r['R']} in result.json")
+            cache[key] = [s.collision_rate, s.arrival_rate]
+            path.write_text(json.dumps(cache))
+        r["collision"], r["arrival"] = cache[key]
 
 
 def failures(recs: list[dict]) -> list[str]:
@@ -141,37 +171,50 @@ def failures(recs: list[dict]) -> list[str]:
 
 
 def alone_table(recs: list[dict]) -> str:
-    """Each suite world alone: per method, mean over worlds of the seed-mean R, and on how many worlds it is best."""
+    """Each suite world alone: per method, the mean over worlds of the seed-mean held-out R, on how many
+    worlds it is the best tuner (within 0.02 of the best: ties count for each), its collision rate."""
     alone = [r for r in recs if r["worlds"].startswith("alone/")]
     worlds = sorted({r["worlds"] for r in alone})
     methods = ["fixed", *METHODS]
-    mean = {
-        (w, m): np.mean([r["R"] for r in alone if r["worlds"] == w and r["method"] == m] or [np.nan])
-        for w in worlds
-        for m in methods
-    }
-    best = {w: max(METHODS, key=lambda m: mean[(w, m)]) for w in worlds}
+
+    def mean(w: str, m: str, key: str = "R") -> float:
+        return float(np.mean([r[key] for r in alone if r["worlds"] == w and r["method"] == m] or [np.nan]))
+
+    top = {w: max(mean(w, m) for m in METHODS) for w in worlds}
     lines = [
-        f"| method | mean over the {len(worlds)} worlds of held-out R (seed means) | worlds where it is the best tuner | worlds where it beats fixed by > 0.1 |",
-        "| --- | --- | --- | --- |",
+        f"| method | mean over the {len(worlds)} worlds of held-out R (seed means) | worlds where it is the best tuner (ties: each) "
+        "| worlds where it beats fixed by > 0.1 | held-out collision rate (mean) | arrival rate (mean) |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
     for m in methods:
-        vals = [mean[(w, m)] for w in worlds]
-        wins = sum(best[w] == m for w in worlds) if m != "fixed" else "-"
-        gain = sum(mean[(w, m)] > mean[(w, "fixed")] + 0.1 for w in worlds) if m != "fixed" else "-"
-        lines.append(f"| {m} | {np.nanmean(vals):.3f} | {wins} | {gain} |")
-    per = ["", "| world | " + " | ".join(methods) + " |", "| --- |" + " --- |" * len(methods)]
+        vals = [mean(w, m) for w in worlds]
+        wins = sum(mean(w, m) >= top[w] - 0.02 for w in worlds) if m != "fixed" else "-"
+        gain = sum(mean(w, m) > mean(w, "fixed") + 0.1 for w in worlds) if m != "fixed" else "-"
+        coll = np.nanmean([mean(w, m, "collision") for w in worlds])
+        arr = np.nanmean([mean(w, m, "arrival") for w in worlds])
+        lines.append(f"| {m} | {np.nanmean(vals):.3f} | {wins} | {gain} | {coll:.0%} | {arr:.0%} |")
+    per = [
+        "",
+        "Per world: held-out R (seed mean), and in brackets the collision rate; bold: within 0.02 of the best tuner.",
+        "",
+        "| world | " + " | ".join(methods) + " |",
+        "| --- |" + " --- |" * len(methods),
+    ]
     for w in worlds:
-        cells = [f"**{mean[(w, m)]:.2f}**" if m == best[w] else f"{mean[(w, m)]:.2f}" for m in methods]
+        cells = []
+        for m in methods:
+            c = f"{mean(w, m):.2f} ({mean(w, m, 'collision'):.0%})"
+            cells.append(f"**{c}**" if m != "fixed" and mean(w, m) >= top[w] - 0.02 else c)
         per.append(f"| {w.removeprefix('alone/')} | " + " | ".join(cells) + " |")
     return "\n".join(lines + per) + "\n"
 
 
 def report(out: Path) -> None:
     recs = records(out)
+    fill_rates(recs, out)
     docs = ROOT / "docs"
     parts = []
-    for worlds in ("fig1", "suite20"):
+    for worlds in ("fig1", "suite20", "suite20-n10"):
         rs = [r for r in recs if r["worlds"] == worlds]
         if not rs:
             continue
@@ -217,8 +260,8 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "runs/tune-comparison")
     a = ap.parse_args()
     if a.what == "plan":
-        for name, files, budget, holdout in plan():
-            print(name, len(files), budget, holdout)
+        for name, files, budget, holdout, n in plan():
+            print(name, len(files), budget, holdout, n)
     elif a.what == "run":
         run(a.out)
     else:

@@ -241,4 +241,4 @@ def test_episodes_to_95_percent_and_the_table_on_hand_built_tunes():
     rows = {r["method"]: r for r in tune_report.summary_rows(tunes)}
     assert rows["cma"]["to95"] == (3000, 1, 1) and rows["random"]["to95"] == (None, 0, 2)
     md = tune_report.markdown(list(rows.values()))
-    assert "| w | 10,000 | random | 8.50 ± 0.71 | not reached (0/2) | 2.0 |" in md
+    assert "| w | 10,000 | random | 8.50 ± 0.71 | - | not reached (0/2) | 2.0 |" in md

@@ -87,7 +87,7 @@ def summary_rows(tunes: list[dict]) -> list[dict]:
     """One row per (worlds, budget, method) from tune records.
 
     A record: ``worlds``, ``budget``, ``method``, ``seed``, ``R`` (held-out, returned
-    weights), ``wall`` [s], ``curve``. "best" is the highest ``R`` of any record of the same worlds.
+    weights), ``wall`` [s], ``curve``, optionally ``collision`` and ``arrival`` (held-out rates). "best" is the highest ``R`` of any record of the same worlds.
     """
     best: dict[str, float] = {}
     for t in tunes:
@@ -110,6 +110,8 @@ def summary_rows(tunes: list[dict]) -> list[dict]:
                 "best": best[worlds],
                 "to95": (int(np.median(reached)) if reached else None, len(reached), len(ts)),
                 "wall": [t["wall"] for t in ts],
+                "collision": [t["collision"] for t in ts if t.get("collision") is not None],
+                "arrival": [t["arrival"] for t in ts if t.get("arrival") is not None],
             }
         )
     return rows
@@ -118,14 +120,15 @@ def summary_rows(tunes: list[dict]) -> list[dict]:
 def markdown(rows: list[dict]) -> str:
     """The comparison table: held-out R mean ± sd over seeds, episodes to 95 % of the best, wall time."""
     lines = [
-        "| worlds | budget | method | held-out R (mean ± sd over seeds) | episodes to 95 % of best (median; seeds reaching) | wall s (mean) |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| worlds | budget | method | held-out R (mean ± sd over seeds) | collisions, arrivals (held-out, mean) | episodes to 95 % of best (median; seeds reaching) | wall s (mean) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         med, k, n = r["to95"]
         to95 = f"{med:,} ({k}/{n})" if med is not None else f"not reached (0/{n})"
         budget = f"{r['budget']:,}" if r["method"] != "fixed" else "- (untuned)"
+        rates = f"{np.mean(r['collision']):.0%}, {np.mean(r['arrival']):.0%}" if r.get("collision") else "-"
         lines.append(
-            f"| {r['worlds']} | {budget} | {r['method']} | {_ms(r['R'])} | {to95} | {np.mean(r['wall']):.1f} |"
+            f"| {r['worlds']} | {budget} | {r['method']} | {_ms(r['R'])} | {rates} | {to95} | {np.mean(r['wall']):.1f} |"
         )
     return "\n".join(lines) + "\n"

@@ -37,12 +37,17 @@ TURN = 1000
 
 @dataclass
 class Score:
-    """Mean R over worlds; ``se`` its standard error (episodes random, worlds fixed); per world."""
+    """Mean R over worlds; ``se`` its standard error (episodes random, worlds fixed); per world.
+
+    ``collision_rate``, ``arrival_rate``: fractions of episodes with a collision, with an arrival, mean over worlds.
+    """
 
     mean: float
     se: float
     per_world: list[float]
     per_world_se: list[float]
+    collision_rate: float = 0.0
+    arrival_rate: float = 0.0
 
 
 class Worlds:
@@ -82,13 +87,16 @@ class Worlds:
 
     def score(self, weights: np.ndarray, n: int, seed: int) -> Score:
         """Mean R of ``n`` stochastic episodes per world at ``weights``, seeded with ``seed`` on every world."""
-        means, ses = [], []
+        means, ses, coll, arr = [], [], [], []
         for scene, runner in zip(self.scenes, self.runners):
-            R = episodes_at(scene, self.experiment, np.asarray(weights, float), n, seed, runner)["R"]
-            means.append(float(R.mean()))  # as `evaluate` computes it
-            ses.append(float(R.std(ddof=1) / np.sqrt(n)) if n > 1 else 0.0)
+            a = episodes_at(scene, self.experiment, np.asarray(weights, float), n, seed, runner)
+            means.append(float(a["R"].mean()))  # as `evaluate` computes it
+            ses.append(float(a["R"].std(ddof=1) / np.sqrt(n)) if n > 1 else 0.0)
+            coll.append(float(a["collided"].mean()))
+            arr.append(float(a["arrived"].mean()))
         W = len(means)
-        return Score(float(np.mean(means)), float(np.sqrt(np.sum(np.square(ses))) / W), means, ses)
+        se = float(np.sqrt(np.sum(np.square(ses))) / W)
+        return Score(float(np.mean(means)), se, means, ses, float(np.mean(coll)), float(np.mean(arr)))
 
 
 def reinforce(

@@ -310,6 +310,8 @@ def tune(
             "per_world": {
                 w.name: {"R": m, "se": e} for w, m, e in zip(worlds, final_score.per_world, final_score.per_world_se)
             },
+            "collision_rate": final_score.collision_rate,
+            "arrival_rate": final_score.arrival_rate,
             "episodes_per_world": spec.holdout,
             "seed": spec.held_seed,
         },
