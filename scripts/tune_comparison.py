@@ -209,6 +209,17 @@ def alone_table(recs: list[dict]) -> str:
     return "\n".join(lines + per) + "\n"
 
 
+def weights_table(recs: list[dict]) -> str:
+    """The returned weights, mean over seeds (min-max), per budget and method."""
+    lines = ["| budget | method | b1 | b2 | b3 |", "| --- | --- | --- | --- | --- |"]
+    keys = sorted({(r["budget"], ("fixed", *METHODS).index(r["method"]), r["method"]) for r in recs})
+    for budget, _, m in keys:
+        w = np.array([r["weights"] for r in recs if r["budget"] == budget and r["method"] == m])
+        cells = [f"{w[:, k].mean():.3g} ({w[:, k].min():.3g}–{w[:, k].max():.3g})" for k in range(3)]
+        lines.append(f"| {budget:,} | {m} | " + " | ".join(cells) + " |")
+    return "Returned weights, mean over seeds (min–max):\n\n" + "\n".join(lines) + "\n"
+
+
 def report(out: Path) -> None:
     recs = records(out)
     fill_rates(recs, out)
@@ -222,7 +233,7 @@ def report(out: Path) -> None:
         tuned = [r for r in rs if r["method"] != "fixed"]
         rows = tune_report.summary_rows(tuned + fixed)
         rows.sort(key=lambda r: (r["budget"], ("fixed", *METHODS).index(r["method"])))
-        parts.append(f"### {worlds}\n\n" + tune_report.markdown(rows))
+        parts.append(f"### {worlds}\n\n" + tune_report.markdown(rows) + "\n" + weights_table(tuned + fixed))
         for budget in sorted({r["budget"] for r in tuned}):
             curves = {m: [r["curve"] for r in tuned if r["budget"] == budget and r["method"] == m] for m in METHODS}
             curves = {m: c for m, c in curves.items() if c}

@@ -201,6 +201,8 @@ def test_the_cli_writes_a_tune_directory_with_a_figure(setup, tmp_path):
         (["--method", "cma", "--box", "2,10"], ["--box 2,10", "outside"]),
         (["--method", "random", "--episodes-per-eval", 0], ["--episodes-per-eval 0", "at least 1"]),
         (["--method", "random", "--holdout", 1], ["--holdout 1"]),
+        (["--method", "random", "--holdout", 10**8], ["--holdout 100000000", "at most 10,000,000"]),
+        (["--method", "random", "--budget", 10**10], ["--budget 10000000000", "at most 1,000,000,000"]),
         (["--method", "random", "--workers", 0], ["--workers"]),
     ],
 )

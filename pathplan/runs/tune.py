@@ -33,12 +33,15 @@ from typing import Any
 import numpy as np
 
 from pathplan.config import Experiment, World, dump
+from pathplan.config.limits import MAX_EPISODES
 from pathplan.errors import PathplanError
 from pathplan.learn import scoring, tuners
 from pathplan.learn.budget import Budget
 from pathplan.runs.rundir import write_atomic
 
 METHODS = ("reinforce", "random", "cma", "tpe", "fixed")
+MAX_SCORE_EPISODES = 10_000_000
+"""Most episodes per world in one score (``--episodes-per-eval``, ``--holdout``): their rows are held in memory, ~80 bytes each."""
 HOLDOUT_OFFSET = 1_000_000
 """Held-out seed = tune seed + this, unless given: a seed no method of the tune uses."""
 TUNE_FILES = ("tune.json", "trace.csv", "holdout.csv", "result.json")
@@ -84,12 +87,15 @@ def check(spec: Spec, n_worlds: int, x0: np.ndarray) -> int:
     lo, hi = spec.box
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise PathplanError(f"--box {lo:g},{hi:g}: empty or inverted box; give 0 < LO < HI, e.g. --box 0.01,100")
-    if spec.n < 1:
-        raise PathplanError(f"--episodes-per-eval {spec.n}: must be at least 1")
-    if spec.holdout < 2:
-        raise PathplanError(f"--holdout {spec.holdout}: must be at least 2 (a standard error needs two episodes)")
-    if spec.budget < 0 or (spec.method != "fixed" and spec.budget < 1):
-        raise PathplanError(f"--budget {spec.budget}: must be at least 1")
+    if not 1 <= spec.n <= MAX_SCORE_EPISODES:
+        raise PathplanError(f"--episodes-per-eval {spec.n}: must be at least 1 and at most {MAX_SCORE_EPISODES:,}")
+    if not 2 <= spec.holdout <= MAX_SCORE_EPISODES:
+        raise PathplanError(
+            f"--holdout {spec.holdout}: must be at least 2 (a standard error needs two episodes) "
+            f"and at most {MAX_SCORE_EPISODES:,}"
+        )
+    if spec.budget < 0 or (spec.method != "fixed" and spec.budget < 1) or spec.budget > MAX_EPISODES:
+        raise PathplanError(f"--budget {spec.budget}: must be at least 1 and at most {MAX_EPISODES:,}")
     n = tuners.episodes_per_eval(spec.method, spec.n, spec.budget, n_worlds)
     if spec.method in ("random", "cma", "tpe") and spec.budget < spec.n * n_worlds:
         raise PathplanError(
