@@ -44,6 +44,10 @@ MAX_POLYGON_VERTICES = 1_000
 MAX_TOTAL_VERTICES = 10_000
 """Vertices of all polygons and rectangles (4 each) of one world."""
 
+MAX_ROBOTS = 16
+"""Robots of one team (``robots``): every step computes the distances of every pair,
+and each robot's candidates against every other robot (R^2 K per step)."""
+
 MAX_STEPS = 100_000
 """``max_steps``: one episode's length [steps]."""
 

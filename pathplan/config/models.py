@@ -163,6 +163,27 @@ class CandidateSet(_Strict):
         return self
 
 
+ROBOT_KEYS = ("start", "goal", "initial_velocity", "goal_radius", "robot_radius")
+"""A robot's own fields: top-level in a one-robot world, one entry of ``robots`` in a team's."""
+
+
+class Robot(_Strict):
+    """One robot of a team (``World.robots``); the defaults are those of a one-robot world."""
+
+    name: Name
+    """Unique within the team; names the robot in outputs and logs."""
+    start: XY
+    """``r_0`` [world units]."""
+    goal: XY
+    """``r_goal`` [world units]."""
+    initial_velocity: XY = (0.0, 0.0)
+    """``v_{-1}`` of Eq. (4) [world units / step]."""
+    goal_radius: NonNegLength = 1.0
+    """Arrival when ``|r_goal - r_t| <= goal_radius`` [world units]."""
+    robot_radius: NonNegLength = 0.0
+    """The robot's disc [world units]; two robots collide when their discs touch."""
+
+
 class World(_Strict):
     """A robot's world: walls, obstacles, start, goal and the robot's action set.
 
@@ -191,6 +212,42 @@ class World(_Strict):
     """The velocity set ``V`` searched at every step."""
     max_steps: Annotated[int, Field(gt=0, le=lim.MAX_STEPS, strict=True)] = 100
     """Episode length limit [steps]; a timeout scores ``R_time = 0`` *(choice)*."""
+    robots: Annotated[list[Robot], Field(min_length=1, max_length=lim.MAX_ROBOTS)] | None = None
+    """A team (the paper's Sect. 5), instead of the top-level ``start``, ``goal``, ...: the
+    top-level fields then hold robot 0's values and are not written back out."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _robot_zero_on_top(cls, data):
+        # With `robots`, the top-level robot fields are robot 0's (code reading world.start
+        # reads robot 0); given beside `robots` they would be ambiguous.
+        if not isinstance(data, dict) or data.get("robots") is None:
+            return data
+        both = [k for k in ROBOT_KEYS if k in data]
+        if both:
+            raise ValueError(f"`{both[0]}`: give either `robots` or a top-level `{both[0]}`, not both")
+        first = data["robots"][0] if isinstance(data["robots"], list) and data["robots"] else None
+        if isinstance(first, dict):
+            # a robot 0 missing its start is reported once, at robots[0].start
+            data = {**data, "start": (0, 0), "goal": (0, 0)} | {k: first[k] for k in ROBOT_KEYS if k in first}
+        return data
+
+    @model_serializer(mode="wrap")
+    def _team_without_top(self, handler):
+        data = handler(self)
+        if data.get("robots") is None:
+            data.pop("robots", None)  # a one-robot world's files stay as they were
+        else:
+            for k in ROBOT_KEYS:
+                data.pop(k, None)
+        return data
+
+    @property
+    def team(self) -> list[Robot]:
+        """The robots: ``robots``, or the one robot of a classic world (named ``robot``)."""
+        if self.robots is not None:
+            return list(self.robots)
+        return [Robot(name="robot", **{k: getattr(self, k) for k in ROBOT_KEYS})]
 
     @model_validator(mode="after")
     def _start_and_goal_are_free(self) -> World:
@@ -202,7 +259,7 @@ class World(_Strict):
                 f"`obstacles`: {total:,} polygon vertices in all (a rectangle has 4), "
                 f"more than the limit of {lim.MAX_TOTAL_VERTICES:,}"
             )
-        for name in ("start", "goal"):
+        for name in ("start", "goal") if self.robots is None else ():  # a team's: in _team_is_free
             x, y = getattr(self, name)
             if not (0 <= x <= self.arena.width and 0 <= y <= self.arena.height):
                 raise ValueError(f"`{name}` {list(getattr(self, name))} lies outside the arena")
@@ -211,6 +268,44 @@ class World(_Strict):
                     f"`{name}` {list(getattr(self, name))} is inside an obstacle or on a wall "
                     f"(clearance 0 with robot_radius {self.robot_radius})"
                 )
+        return self
+
+    @model_validator(mode="after")
+    def _team_is_free(self) -> World:
+        if self.robots is None:
+            return self
+        names = [r.name for r in self.robots]
+        for i, n in enumerate(names):
+            if n in names[:i]:
+                raise ValueError(f"`robots[{i}].name`: {n!r} is already the name of robots[{names.index(n)}]")
+        for i, r in enumerate(self.robots):
+            for key in ("start", "goal"):
+                x, y = getattr(r, key)
+                if not (0 <= x <= self.arena.width and 0 <= y <= self.arena.height):
+                    raise ValueError(f"`robots[{i}].{key}` {list(getattr(r, key))} lies outside the arena")
+                if clearance(self, x, y, r.robot_radius) <= 0:
+                    raise ValueError(
+                        f"`robots[{i}].{key}` {list(getattr(r, key))} is inside an obstacle or on a wall "
+                        f"(clearance 0 with robot_radius {r.robot_radius})"
+                    )
+        # Discs of two robots may not touch at their starts, nor at their goals, nor a goal at another's start.
+        pairs = [("start", "start", "overlaps"), ("goal", "goal", "overlaps"), ("goal", "start", "lies on")]
+        for i, a in enumerate(self.robots):
+            for j, b in enumerate(self.robots):
+                for ka, kb, verb in pairs:
+                    if i == j or (ka == kb and j < i):
+                        continue
+                    pa, pb = getattr(a, ka), getattr(b, kb)
+                    gap = float(np.hypot(pa[0] - pb[0], pa[1] - pb[1])) - a.robot_radius - b.robot_radius
+                    if gap <= 0:
+                        who, other = (j, i) if ka == kb else (i, j)
+                        mine, theirs = (kb, ka) if ka == kb else (ka, kb)
+                        raise ValueError(
+                            f"`robots[{who}].{mine}` {list(getattr(self.robots[who], mine))} {verb} "
+                            f"robots[{other}]'s {theirs} {list(getattr(self.robots[other], theirs))} "
+                            f"(centres {gap + a.robot_radius + b.robot_radius:g} apart, radii "
+                            f"{self.robots[who].robot_radius:g} + {self.robots[other].robot_radius:g})"
+                        )
         return self
 
 
@@ -230,8 +325,9 @@ def obstacle_outlines(world: World) -> tuple[list[list[Point]], list[tuple[float
     return outlines, circles
 
 
-def clearance(world: World, x: float, y: float) -> float:
+def clearance(world: World, x: float, y: float, radius: float | None = None) -> float:
     """``Dist_rho`` (Eq. 5) of the point ``(x, y)``: 0 inside an obstacle, on it or outside the walls.
+    ``radius``: the robot's ``rho`` (default the world's ``robot_radius``).
 
     One point at a time, the same operations as ``pathplan.core.geometry.Geometry.dist``
     (a property test holds the two equal); for validation only, never on the hot path.
@@ -251,7 +347,8 @@ def clearance(world: World, x: float, y: float) -> float:
             d = np.minimum(d, planar.point_segment_distance(x, y, xs[i], ys[i], xs[j], ys[j]))
     for cx, cy, r in circles:
         d = np.minimum(d, np.maximum(np.hypot(x - float(cx), y - float(cy)) - float(r), 0.0))
-    return float(np.maximum(d - float(world.robot_radius), 0.0))
+    rho = world.robot_radius if radius is None else radius
+    return float(np.maximum(d - float(rho), 0.0))
 
 
 # ---------------------------------------------------------------------- experiment
@@ -268,6 +365,33 @@ class WeightField(_Strict):
     """``(nx, ny)``: cells along x and along y."""
 
 
+class Repulsion(_Strict):
+    """Robot-robot repulsion, shaped like E_clsn (``docs/model.md``, "Several robots")."""
+
+    weight: Weight = 1.0
+    """Its initial weight ``b_rep``, learned like ``b1..b3``."""
+    L_rr: Length = 10.0
+    """Range [world units]: ``-g^2`` for a gap ``g`` between the discs within it, ``-L_rr^2`` beyond."""
+    D_rr: Annotated[float, Field(ge=0, le=lim.MAX_CONSTANT, **_num)] = 100_000.0
+    """The term where two discs touch or overlap (``g <= 0``) [world units^2]."""
+
+
+class Attraction(_Strict):
+    """Robot-robot attraction for keeping together (``docs/model.md``, "Several robots")."""
+
+    weight: Weight = 1.0
+    """Its initial weight ``b_att``, learned like ``b1..b3``."""
+    d_0: NonNegLength = 5.0
+    """Preferred distance between centres [world units]: 0 within it, ``(d - d_0)^2`` beyond."""
+
+
+class Interaction(_Strict):
+    """Terms between robots (Sect. 5); an absent term is no column of the objective at all."""
+
+    repulsion: Repulsion | None = None
+    attraction: Attraction | None = None
+
+
 class Objective(_Strict):
     """Constants of Eq. (1)-(5)."""
 
@@ -279,14 +403,34 @@ class Objective(_Strict):
     """Range of the repulsion (Eq. 5) [world units]."""
     weight_field: WeightField | None = None
     """Weights per cell of the arena, all starting at ``weights``; ``None``: the paper's global weights."""
+    interaction: Interaction | None = None
+    """Terms between robots, columns 4, 5 of the objective after E_clsn; ``None``: none."""
+
+    @model_validator(mode="after")
+    def _field_or_team(self) -> Objective:
+        if self.weight_field is not None and self.interaction is not None:
+            raise ValueError("`weight_field`: not available with `interaction` terms (give one or the other)")
+        return self
 
     @model_serializer(mode="wrap")
     def _omit_global(self, handler):
-        # A global run's files stay as they were before weight fields existed.
+        # A global run's files stay as they were before weight fields and teams existed.
         data = handler(self)
-        if data.get("weight_field") is None:
-            data.pop("weight_field", None)
+        for key in ("weight_field", "interaction"):
+            if data.get(key) is None:
+                data.pop(key, None)
         return data
+
+    def initial_weights(self) -> tuple[float, ...]:
+        """``b = (b1, b2, b3, b_rep?, b_att?)``: one weight per column of the term matrix."""
+        return (*self.weights, *(term.weight for _, term in self.interaction_terms()))
+
+    def interaction_terms(self) -> list[tuple[str, Repulsion | Attraction]]:
+        """The interaction terms present, in column order: ``("rep", ...)`` then ``("att", ...)``."""
+        i = self.interaction
+        if i is None:
+            return []
+        return [(name, term) for name, term in (("rep", i.repulsion), ("att", i.attraction)) if term is not None]
 
 
 class Achievement(_Strict):
@@ -319,6 +463,15 @@ class Reward(_Strict):
     """``A_time`` over the arrival time ``N`` [steps]."""
     dist: Achievement = Achievement(alpha=0, beta=15, gamma=2000, delta=2000)
     """``A_dist`` over the path's minimum clearance ``d_min`` [world units]."""
+    team: Literal["mean", "worst"] = "mean"
+    """Several robots: the team's R is the mean of the robots' R, or the worst robot's."""
+
+    @model_serializer(mode="wrap")
+    def _omit_mean(self, handler):
+        data = handler(self)  # a one-robot experiment's files stay as they were
+        if data.get("team") == "mean":
+            data.pop("team", None)
+        return data
 
 
 class Policy(_Strict):

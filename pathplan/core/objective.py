@@ -18,6 +18,7 @@ from pathplan.config.limits import check_batch
 from pathplan.core.candidates import candidate_set
 from pathplan.core.field import cell_of
 from pathplan.core.geometry import Geometry
+from pathplan.core.records import EpisodeBatch
 
 TERMS = ("goal", "smth", "clsn")
 """Column names of the term matrix: E_goal (Eq. 2), E_smth (Eq. 4), E_clsn (Eq. 5)."""
@@ -78,6 +79,15 @@ class Scene:
         )
 
     @property
+    def draws(self) -> int:
+        """Uniforms one episode reads: one per step (section 8)."""
+        return self.max_steps
+
+    def new_batch(self, capacity: int) -> EpisodeBatch:
+        """An empty record of ``capacity`` episodes of this scene."""
+        return EpisodeBatch.empty(capacity, self.max_steps)
+
+    @property
     def n_cells(self) -> int:
         return self.cells[0] * self.cells[1]
 
@@ -106,5 +116,9 @@ def field_cells(experiment: Experiment) -> tuple[int, int]:
 
 
 def energy(E: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Eq. (1): ``E_v = b1 E_goal + b2 E_smth + b3 E_clsn`` for every candidate."""
-    return E[:, 0] * b[0] + E[:, 1] * b[1] + E[:, 2] * b[2]
+    """Eq. (1): ``E_v = b1 E_goal + b2 E_smth + b3 E_clsn`` for every candidate, plus
+    ``b_k E_k`` of any interaction column ``k >= 3`` (section 13), added in column order."""
+    e_v = E[:, 0] * b[0] + E[:, 1] * b[1] + E[:, 2] * b[2]
+    for k in range(3, E.shape[1]):
+        e_v = e_v + E[:, k] * b[k]
+    return e_v

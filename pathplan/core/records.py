@@ -42,7 +42,7 @@ class EpisodeBatch:
     n: int = 0
 
     @classmethod
-    def empty(cls, capacity: int, max_steps: int) -> EpisodeBatch:
+    def empty(cls, capacity: int, max_steps: int, n_terms: int = 3) -> EpisodeBatch:
         c, s = capacity, max_steps
         return cls(
             index=np.zeros(c, np.int64),
@@ -55,9 +55,9 @@ class EpisodeBatch:
             R=np.zeros(c),
             R_time=np.zeros(c),
             R_dist=np.zeros(c),
-            b_before=np.zeros((c, 3)),
-            b_after=np.zeros((c, 3)),
-            eligibility=np.zeros((c, 3)),
+            b_before=np.zeros((c, n_terms)),
+            b_after=np.zeros((c, n_terms)),
+            eligibility=np.zeros((c, n_terms)),
         )
 
     @property
@@ -71,7 +71,7 @@ class EpisodeBatch:
     def copy(self) -> EpisodeBatch:
         """A copy of the filled rows only (for a sink that keeps it past the next chunk)."""
         n = self.n
-        return EpisodeBatch(**{f.name: getattr(self, f.name)[:n].copy() for f in fields(self) if f.name != "n"}, n=n)
+        return type(self)(**{f.name: getattr(self, f.name)[:n].copy() for f in fields(self) if f.name != "n"}, n=n)
 
     def arrival_time(self, i: int) -> int | None:
         return int(self.steps[i]) if self.arrived[i] else None
@@ -99,3 +99,62 @@ class EpisodeBatch:
             "b_after": self.b_after[i].tolist(),
             "eligibility": self.eligibility[i].tolist(),
         }
+
+
+def pairs(robots: int) -> list[tuple[int, int]]:
+    """The robot pairs ``(i, j)``, ``i < j``, in the order of :attr:`TeamBatch.pair_collided`."""
+    return [(i, j) for i in range(robots) for j in range(i + 1, robots)]
+
+
+@dataclass
+class TeamBatch(EpisodeBatch):
+    """``n`` episodes of a team of ``R`` robots (``docs/model.md``, section 13).
+
+    The inherited fields are the team's: steps = the episode's length (the last
+    arrival, or max_steps); positions, velocities robot 0's; collided (cap, S): any
+    robot hit an obstacle or another robot on that step; arrived: all robots
+    arrived; min_clearance: the smallest over robots; R, R_time, R_dist: the team's
+    (mean or worst over robots); b_*, eligibility (cap, 3 + m). For one robot they
+    are exactly an :class:`EpisodeBatch`'s. Per robot ``k``: robot_steps (cap, R),
+    robot_positions (cap, R, S+1, 2), robot_velocities (cap, R, S, 2),
+    robot_collided (cap, R, S) with an obstacle or wall, robot_arrived,
+    robot_min_clearance (to obstacles, walls and other robots), robot_R,
+    robot_R_time, robot_R_dist (cap, R); pair_collided (cap, P, S) for the pairs
+    of :func:`pairs`; min_robot_distance (cap,): the closest two centres came
+    (``inf`` for one robot).
+    """
+
+    robot_steps: np.ndarray = None
+    robot_positions: np.ndarray = None
+    robot_velocities: np.ndarray = None
+    robot_collided: np.ndarray = None
+    robot_arrived: np.ndarray = None
+    robot_min_clearance: np.ndarray = None
+    robot_R: np.ndarray = None
+    robot_R_time: np.ndarray = None
+    robot_R_dist: np.ndarray = None
+    pair_collided: np.ndarray = None
+    min_robot_distance: np.ndarray = None
+
+    @classmethod
+    def empty(cls, capacity: int, max_steps: int, n_terms: int = 3, robots: int = 1) -> TeamBatch:
+        c, s, r = capacity, max_steps, robots
+        base = EpisodeBatch.empty(c, s, n_terms)
+        return cls(
+            **{f.name: getattr(base, f.name) for f in fields(EpisodeBatch)},
+            robot_steps=np.zeros((c, r), np.int64),
+            robot_positions=np.zeros((c, r, s + 1, 2)),
+            robot_velocities=np.zeros((c, r, s, 2)),
+            robot_collided=np.zeros((c, r, s), np.bool_),
+            robot_arrived=np.zeros((c, r), np.bool_),
+            robot_min_clearance=np.zeros((c, r)),
+            robot_R=np.zeros((c, r)),
+            robot_R_time=np.zeros((c, r)),
+            robot_R_dist=np.zeros((c, r)),
+            pair_collided=np.zeros((c, len(pairs(r)), s), np.bool_),
+            min_robot_distance=np.zeros(c),
+        )
+
+    @property
+    def robots(self) -> int:
+        return self.robot_steps.shape[1]

@@ -57,7 +57,7 @@ class LearnerState:
 
     @classmethod
     def start(cls, experiment: Experiment) -> LearnerState:
-        b = np.array(experiment.objective.weights, dtype=float)
+        b = np.array(experiment.objective.initial_weights(), dtype=float)  # (3,), a team's (3 + m,)
         if experiment.objective.weight_field is not None:
             b = start_field(b, field_cells(experiment))
         return cls(b=b, rng=np.random.default_rng(experiment.learning.seed), grad=np.zeros(b.shape))
@@ -157,12 +157,12 @@ def run(
     B = experiment.learning.batch
     chunk = min(chunk, max(1, CHUNK_STEPS // scene.max_steps))  # bounded buffers for long episodes
     chunk = max(B, chunk - chunk % B)
-    buf = EpisodeBatch.empty(chunk, scene.max_steps)
+    buf = scene.new_batch(chunk)
     while state.episode < until:
         if should_stop is not None and should_stop():
             break
         n = min(chunk, until - state.episode)
-        uniforms = state.rng.random((n, scene.max_steps))
+        uniforms = state.rng.random((n, scene.draws))  # a team of R reads R per step
         runner(scene, experiment, state, uniforms, buf)
         if on_chunk is not None:
             on_chunk(buf, state)
