@@ -2,9 +2,11 @@
 
 Modules: ``structs`` (the kernel's named inputs and outputs), ``geometry``
 (segment clearance), ``step`` (one step's pieces), ``chunk`` (the kernel),
-``tables`` (tabulation, :class:`ChunkRunner`, :func:`make_runner`).
+``tables`` (tabulation, :class:`ChunkRunner`, :func:`make_runner`), ``team`` (several
+robots: :class:`TeamRunner`).
 """
 
 from pathplan.fast.tables import MAX_TABLE_CELLS, ChunkRunner, make_runner
+from pathplan.fast.team import TeamRunner
 
-__all__ = ["MAX_TABLE_CELLS", "ChunkRunner", "make_runner"]
+__all__ = ["MAX_TABLE_CELLS", "ChunkRunner", "TeamRunner", "make_runner"]

@@ -9,9 +9,11 @@ import numpy as np
 
 from pathplan.config import Experiment
 from pathplan.core.objective import Scene
+from pathplan.core.team import TeamScene
 from pathplan.errors import PathplanError
-from pathplan.fast import make_runner
+from pathplan.fast import TeamRunner, make_runner
 from pathplan.learn.reinforce import reference_chunk
+from pathplan.learn.team import team_chunk
 
 SLOWER = "using the NumPy reference loop instead (about 100x slower)"
 
@@ -21,8 +23,15 @@ def _dyadic(x: float) -> bool:
     return any(float(x) * 2.0**q == math.floor(float(x) * 2.0**q) for q in range(31))
 
 
-def why_slow(scene: Scene, err: PathplanError) -> str:
+def why_slow(scene: Scene | TeamScene, err: PathplanError) -> str:
     """Why the compiled loop refused ``scene``, in the world's terms."""
+    if isinstance(scene, TeamScene):
+        for name, robot in zip(scene.names, scene.robots, strict=True):
+            try:
+                make_runner(robot)
+            except PathplanError as robot_err:
+                return f"robot {name}: {why_slow(robot, robot_err)}"
+        return str(err).removeprefix("fast path: ")
     c = scene.candidates
     nonzero = np.abs(c[c != 0])
     s = float(nonzero.min()) if len(nonzero) else 1.0
@@ -42,13 +51,15 @@ def why_slow(scene: Scene, err: PathplanError) -> str:
     return str(err).removeprefix("fast path: ").split("; use ")[0]
 
 
-def runner_for(scene: Scene, experiment: Experiment) -> tuple[Callable, str | None]:
-    """The compiled runner where the world allows it, else the NumPy reference.
+def runner_for(scene: Scene | TeamScene, experiment: Experiment) -> tuple[Callable, str | None]:
+    """The compiled runner where the world allows it, else the NumPy reference
+    (for a team: :class:`pathplan.fast.TeamRunner`, else :func:`pathplan.learn.team.team_chunk`).
 
     Returns ``(runner, note)``; ``note`` says in the world's terms why the slow
     reference is used, ``None`` otherwise.
     """
+    team = isinstance(scene, TeamScene)
     try:
-        return make_runner(scene, experiment), None
+        return (TeamRunner(scene) if team else make_runner(scene, experiment)), None
     except PathplanError as err:
-        return reference_chunk, f"{why_slow(scene, err)}; {SLOWER}"
+        return (team_chunk if team else reference_chunk), f"{why_slow(scene, err)}; {SLOWER}"
