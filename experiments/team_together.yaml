@@ -1,13 +1,12 @@
 # Several robots (docs/model.md section 13, docs/multi-robot.md): the paper's
-# constants, plus a repulsion between robots shaped like E_clsn.
+# constants, plus an attraction between robots: (d - d_0)^2 beyond d_0.
 name: team_together
-description: The team experiment with an attraction between the robots as well (d_0 = 4), for keeping together.
+description: The paper's constants with an attraction between the robots (d_0 = 4) instead of a repulsion, for keeping together; clearance scored up to 3 units.
 objective:
   weights: [1.0, 1.0, 1.0]
   D_clsn: 100000
   L: 3
   interaction:
-    repulsion: {weight: 1.0, L_rr: 5, D_rr: 100000}
     attraction: {weight: 0.1, d_0: 4}
 policy:
   temperature: 5.0

@@ -21,14 +21,15 @@ def draw_world(ax, world: World) -> None:
         ax.add_patch(patches.Polygon(outline, closed=True, **style))
     for cx, cy, r in circles:
         ax.add_patch(patches.Circle((cx, cy), r, **style))
-    sx, sy = world.start
-    gx, gy = world.goal
-    if world.goal_radius > 0:
-        ax.add_patch(
-            patches.Circle((gx, gy), world.goal_radius, fc=(0.85, 0.15, 0.1, 0.15), ec=(0.85, 0.15, 0.1), lw=0.8)
-        )
-    ax.plot([sx], [sy], "o", color="tab:green", ms=8, zorder=5, label="start")
-    ax.plot([gx], [gy], "*", color="tab:red", ms=12, zorder=5, label="goal")
+    if world.robots is None:  # a team's starts and goals are drawn in the robots' colours (team_plots)
+        sx, sy = world.start
+        gx, gy = world.goal
+        if world.goal_radius > 0:
+            ax.add_patch(
+                patches.Circle((gx, gy), world.goal_radius, fc=(0.85, 0.15, 0.1, 0.15), ec=(0.85, 0.15, 0.1), lw=0.8)
+            )
+        ax.plot([sx], [sy], "o", color="tab:green", ms=8, zorder=5, label="start")
+        ax.plot([gx], [gy], "*", color="tab:red", ms=12, zorder=5, label="goal")
     pad = 0.02 * max(W, H)
     ax.set_xlim(-pad, W + pad)
     ax.set_ylim(-pad, H + pad)

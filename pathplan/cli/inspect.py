@@ -63,6 +63,12 @@ def evaluate(
     else:
         w, e = load(world, experiment, weights=weights, seed=seed, temperature=temperature, weight_field=weight_field)
         columns = {"weights": list(e.objective.weights)}
+    from pathplan.core.team import is_team
+
+    if is_team(w, e):  # several robots: the multi-robot metrics (docs/multi-robot.md)
+        from pathplan.cli.team import evaluate_team
+
+        return evaluate_team(w, e, columns.get("learned"), episodes, e.learning.seed, as_json)
     scene = Scene.build(w, e)
     runner, why = runner_for(scene, e)
     if why:

@@ -56,6 +56,12 @@ def plan(
     else:
         w, e = load(world, experiment, weights=weights, temperature=temperature, seed=seed, weight_field=weight_field)
         learned = None
+    from pathplan.core.team import is_team
+
+    if is_team(w, e):
+        from pathplan.cli.team import plan_team
+
+        return plan_team(w, e, learned, deterministic, as_json, plot, steps)
     T, s = e.policy.temperature, e.learning.seed
     scene = Scene.build(w, e)
     b = np.array(e.objective.weights) if learned is None else learned

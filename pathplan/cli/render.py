@@ -226,3 +226,31 @@ def bench_table(loop: Mapping[str, Any], full: Mapping[str, Any] | None, cores: 
         t.add_row("log: bytes per episode", f"{full['bytes_per_episode']:.0f}", "")
     t.caption = f"load average at start: {loop['load_avg']}; {cores} cores"
     return t
+
+
+def team_table(title: str, doc: Mapping[str, Any], before: Rows = (), after: Rows = ()) -> Table:
+    """A team episode's outcome (``plan`` on a world with ``robots:``): per robot, then the team."""
+    rows = list(before)
+    for r in doc["robots"]:
+        arrived = f"arrives at t = {r['arrival_time']}" if r["arrived"] else f"no arrival ({r['steps']} steps)"
+        hits = ", ".join(f"t = {s}" for s in r["collision_steps"]) or "no obstacle collision"
+        rows.append(
+            (f"robot {r['name']}", f"{arrived}; {hits}; min clearance {fmt(r['min_clearance'])}; R {r['R']:.3f}")
+        )
+    pairs = ", ".join(f"{'-'.join(c['robots'])} at t = {c['step']}" for c in doc["collision_pairs"]) or "none"
+    rows += [
+        (
+            "all arrived",
+            f"yes, makespan {doc['makespan']}, sum of arrival times {doc['sum_of_arrival_times']}"
+            if doc["arrived"]
+            else "no",
+        ),  # fmt: skip
+        ("robot-robot collisions", pairs),
+        ("min inter-robot distance", fmt(doc["min_inter_robot_distance"])),
+        (
+            "team R (mean or worst of the robots')",
+            f"{doc['R']:.3f}  (R_time {doc['R_time']:.3f}, R_dist {doc['R_dist']:.3f})",
+        ),
+        *after,
+    ]
+    return _pairs(title, rows)

@@ -35,6 +35,11 @@ def is_team(world: World, experiment: Experiment) -> bool:
     return world.robots is not None or experiment.objective.interaction is not None
 
 
+def build_scene(world: World, experiment: Experiment) -> Scene | TeamScene:
+    """The scene a run plans in: a :class:`TeamScene` for a team (:func:`is_team`), else a :class:`Scene`."""
+    return TeamScene.build(world, experiment) if is_team(world, experiment) else Scene.build(world, experiment)
+
+
 @dataclass(frozen=True)
 class TeamScene:
     """Everything fixed for a team's episode: one scene per robot and the interaction constants.

@@ -27,6 +27,7 @@ from pathplan import config
 from pathplan.config import Experiment, World
 from pathplan.core.objective import Scene
 from pathplan.core.records import EpisodeBatch
+from pathplan.core.team import build_scene
 from pathplan.errors import PathplanError
 from pathplan.learn.health import diverging
 from pathplan.learn.reinforce import LearnerState, run
@@ -191,7 +192,7 @@ def preflight(world: World, experiment: Experiment, path_every: int, disk_dir: P
     """A new run's log size and time (:mod:`pathplan.runs.estimate`), checked before anything is written."""
     from pathplan.learn.runner import runner_for
 
-    scene = Scene.build(world, experiment)
+    scene = build_scene(world, experiment)
     runner, _ = runner_for(scene, experiment)
     state = LearnerState.start(experiment)
     est = estimate.probe(scene, experiment, state, experiment.learning.episodes, runner, path_every)
@@ -263,7 +264,7 @@ def train(
     if state.episode == total and resuming:  # finished already: nothing to add to its log
         return done
 
-    scene = Scene.build(world, exp)
+    scene = build_scene(world, exp)  # a team's TeamScene (docs/model.md section 13)
     runner, note = runner_for(scene, exp)
     if note and on_warning is not None:
         on_warning(note)
