@@ -221,6 +221,12 @@ def plot_run(run_dir: str | Path, window: int = 10_000, log: LogData | None = No
         plot_rewards([log], out_dir / "fig3_reward.png", window),
         plot_weights(log, out_dir / "fig4_weights.png"),
     ]
+    from pathplan.core.team import is_team
+
+    if is_team(log.world, log.experiment):  # several robots: every robot's path, one colour each
+        from pathplan.analysis.team_plots import plot_team_paths
+
+        return out + plot_team_paths(log, out_dir)
     b0 = np.array(log.experiment.objective.weights, dtype=float)
     hist = None
     if log.experiment.objective.weight_field is not None:

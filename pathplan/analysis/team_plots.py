@@ -57,3 +57,31 @@ def plot_team_episode(world: World, episode, path_png: str | Path, title: str = 
     fig.savefig(path_png, dpi=110)
     plt.close(fig)
     return path_png
+
+
+def learned_weights(log) -> np.ndarray:
+    """A team run's last logged weights, every column (the log's table holds b1..b3; the
+    interaction columns are in the last episode's message)."""
+    b = list(log.b_after[-1])
+    last = log.episode(int(log.index[-1]))
+    extra = dict(zip(("rep", "att"), last.get("interaction_b_after", [0.0, 0.0]), strict=True))
+    b += [extra[name] for name, _ in log.experiment.objective.interaction_terms()]
+    return np.array(b, dtype=float)
+
+
+def plot_team_paths(log, out_dir: str | Path) -> list[Path]:
+    """Figs. 5-6 of a team run: the deterministic team paths at the initial and the learned weights."""
+    from pathplan.core.team import TeamScene, team_rollout
+
+    e = log.experiment
+    team = TeamScene.build(log.world, e)
+    out = []
+    for name, tag, b in (
+        ("fig5_path_initial.png", "initial", np.array(e.objective.initial_weights())),
+        ("fig6_path_learned.png", "learned", learned_weights(log)),
+    ):
+        with np.errstate(all="ignore"):
+            ep = team_rollout(team, b, e.policy.temperature, e.reward)
+        title = f"{log.world.name}: deterministic, {tag} b = ({', '.join(f'{x:.3g}' for x in b)})"
+        out.append(plot_team_episode(log.world, ep, Path(out_dir) / name, title))
+    return out

@@ -177,7 +177,7 @@ def _learn(
 
     def on_progress(st, total, rate, rbar) -> None:
         progress.start()  # on the first report: a bad run directory fails before any bar is drawn
-        b = render.fmt_weights(st.b.reshape(-1, 3).mean(axis=0))  # a weight field: its mean
+        b = render.fmt_weights(st.b if st.b.ndim == 1 else st.b.mean(axis=0))  # a weight field: its mean
         progress.update(task, total=total, completed=st.episode, rate=render.fmt_rate(rate), rbar=f"{rbar:.3f}", b=b)
 
     def on_warning(msg: str) -> None:

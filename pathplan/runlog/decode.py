@@ -129,7 +129,29 @@ def message_to_dict(m) -> dict:
     def terms(t) -> list[float]:
         return [t.goal, t.smth, t.clsn]
 
-    return {
+    team = {}
+    if len(m.robots):  # a team's episode (docs/model.md section 13)
+        names = [r.name for r in m.robots]
+        team = {
+            "robots": [
+                {
+                    "name": r.name,
+                    "trajectory": [[x, y] for x, y in zip(r.x, r.y)],
+                    "arrived": bool(r.arrived),
+                    "arrival_time": int(r.arrival_time) if r.arrived else None,
+                    "collision_steps": list(r.collision_steps),
+                    "min_clearance": r.min_clearance,
+                    "R": r.R,
+                    "R_time": r.R_time,
+                    "R_dist": r.R_dist,
+                }
+                for r in m.robots
+            ],
+            "collision_pairs": [{"robots": [names[c.a], names[c.b]], "step": c.step} for c in m.robot_collisions],
+            "min_inter_robot_distance": m.min_robot_distance,
+            "interaction_b_after": [m.b_after.rep, m.b_after.att],
+        }
+    return team | {
         "index": int(m.index),
         "trajectory": [[x, y] for x, y in zip(m.x, m.y)],
         "velocities": [[x, y] for x, y in zip(m.vx, m.vy)],

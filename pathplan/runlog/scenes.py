@@ -140,3 +140,35 @@ def path_scene(
             pose=_pose(float(x), float(y), 0.5), size=Vector3(x=2.5, y=2.5, z=2.5), color=_color(0.9, 0.0, 0.0)
         )
     return up
+
+
+TEAM_COLOURS = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16),
+                (0.58, 0.4, 0.74), (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5))  # fmt: skip
+"""Robot ``i``'s colour in ``/path`` (matplotlib's tab10, as in the figures)."""
+
+
+def team_path_scene(
+    paths: list[np.ndarray], collision_steps: list[list[int]], timestamp_ns: int, info: dict[str, Any]
+) -> SceneUpdate:
+    """``/path`` of a team: the one entity ``path`` with a line per robot in its colour and a red
+    sphere at every obstacle collision, as :func:`path_scene` draws one robot."""
+    up = SceneUpdate()
+    e = up.entities.add(id="path", frame_id=FRAME)
+    e.timestamp.FromNanoseconds(timestamp_ns)
+    for k, v in info.items():
+        e.metadata.append(KeyValuePair(key=k, value=str(v)))
+    for r, (positions, steps) in enumerate(zip(paths, collision_steps, strict=True)):
+        e.lines.add(
+            type=LinePrimitive.LINE_STRIP,
+            pose=_pose(),
+            thickness=2,
+            scale_invariant=True,
+            points=[_pt(x, y, 0.3) for x, y in positions.tolist()],
+            color=_color(*TEAM_COLOURS[r % len(TEAM_COLOURS)]),
+        )
+        for t in steps:
+            x, y = positions[t]
+            e.spheres.add(
+                pose=_pose(float(x), float(y), 0.5), size=Vector3(x=2.5, y=2.5, z=2.5), color=_color(0.9, 0.0, 0.0)
+            )
+    return up

@@ -28,7 +28,7 @@ import json
 import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 
-from pathplan.core.records import EpisodeBatch
+from pathplan.core.records import EpisodeBatch, TeamBatch, pairs
 
 PACKAGE = "pathplan"
 EPISODE = "pathplan.Episode"
@@ -42,6 +42,26 @@ TERMS_FIELDS = (
     ("goal", 1, _F.TYPE_DOUBLE, "b1 / E_goal (Eq. 2)"),
     ("smth", 2, _F.TYPE_DOUBLE, "b2 / E_smth (Eq. 4)"),
     ("clsn", 3, _F.TYPE_DOUBLE, "b3 / E_clsn (Eq. 5)"),
+    ("rep", 4, _F.TYPE_DOUBLE, "b_rep / E_rep (a team's repulsion, docs/model.md section 13)"),
+    ("att", 5, _F.TYPE_DOUBLE, "b_att / E_att (a team's attraction)"),
+)
+# A team's episode (docs/log-schema.md): every robot's path, and the robot-robot collisions.
+ROBOT_FIELDS = (
+    ("name", 1, _F.TYPE_STRING, None),
+    ("x", 2, -_F.TYPE_DOUBLE, None),
+    ("y", 3, -_F.TYPE_DOUBLE, None),
+    ("arrived", 4, _F.TYPE_BOOL, None),
+    ("arrival_time", 5, _F.TYPE_SFIXED32, None),
+    ("collision_steps", 6, -_F.TYPE_UINT32, None),
+    ("min_clearance", 7, _F.TYPE_DOUBLE, None),
+    ("R", 8, _F.TYPE_DOUBLE, None),
+    ("R_time", 9, _F.TYPE_DOUBLE, None),
+    ("R_dist", 10, _F.TYPE_DOUBLE, None),
+)
+ROBOT_COLLISION_FIELDS = (
+    ("a", 1, _F.TYPE_UINT32, None),
+    ("b", 2, _F.TYPE_UINT32, None),
+    ("step", 3, _F.TYPE_UINT32, None),
 )
 EPISODE_FIELDS = (
     ("index", 1, _F.TYPE_FIXED64, None),
@@ -61,16 +81,25 @@ EPISODE_FIELDS = (
     ("vx", 15, -_F.TYPE_DOUBLE, None),
     ("vy", 16, -_F.TYPE_DOUBLE, None),
     ("collision_steps", 17, -_F.TYPE_UINT32, None),
+    ("robots", 18, -_F.TYPE_MESSAGE, ".pathplan.Episode.Robot"),  # a team's; absent for one robot
+    ("robot_collisions", 19, -_F.TYPE_MESSAGE, ".pathplan.Episode.RobotCollision"),
+    ("min_robot_distance", 20, _F.TYPE_DOUBLE, None),
 )
 
 
 def file_descriptor() -> descriptor_pb2.FileDescriptorProto:
-    """``pathplan/episode.proto`` (proto3): messages ``Terms`` and ``Episode``."""
+    """``pathplan/episode.proto`` (proto3): messages ``Terms`` and ``Episode`` (with a team's
+    nested ``Episode.Robot`` and ``Episode.RobotCollision``)."""
     fd = descriptor_pb2.FileDescriptorProto(name=FILE_NAME, package=PACKAGE, syntax="proto3")
     terms = fd.message_type.add(name="Terms")
     for name, num, typ, _doc in TERMS_FIELDS:
         terms.field.add(name=name, number=num, type=typ, label=_F.LABEL_OPTIONAL, json_name=name)
     ep = fd.message_type.add(name="Episode")
+    for msg_name, spec in (("Robot", ROBOT_FIELDS), ("RobotCollision", ROBOT_COLLISION_FIELDS)):
+        msg = ep.nested_type.add(name=msg_name)  # Episode.Robot, Episode.RobotCollision
+        for name, num, typ, _ in spec:
+            f = msg.field.add(name=name, number=num, type=abs(typ), json_name=name)
+            f.label = _F.LABEL_REPEATED if typ < 0 else _F.LABEL_OPTIONAL
     for name, num, typ, type_name in EPISODE_FIELDS:
         f = ep.field.add(name=name, number=num, type=abs(typ), json_name=name)
         f.label = _F.LABEL_REPEATED if typ < 0 else _F.LABEL_OPTIONAL
@@ -117,6 +146,54 @@ def encode_reference(batch: EpisodeBatch, i: int) -> bytes:
     m.vy.extend(batch.velocities[i, :n, 1].tolist())
     m.collision_steps.extend(cs)
     return m.SerializeToString()
+
+
+def encode_team(batch: TeamBatch, names: list[str], terms: list[str]) -> list[bytes]:
+    """A team's ``batch.n`` rows through the generated class: the team's fields as for one robot
+    (robot 0's path in ``x``, ``y``), the weights and eligibility with their ``rep``/``att``
+    columns (``terms``: the objective's column names), every robot's path in ``robots``
+    (``names``) and the collisions between them."""
+    pair = pairs(batch.robots)
+    out = []
+    for i in range(batch.n):
+        n = int(batch.steps[i])
+        m = EpisodeMessage()
+        m.index = int(batch.index[i])
+        m.steps = n
+        m.arrived = bool(batch.arrived[i])
+        m.arrival_time = n if batch.arrived[i] else -1
+        m.R, m.R_time, m.R_dist = float(batch.R[i]), float(batch.R_time[i]), float(batch.R_dist[i])
+        m.min_clearance = float(batch.min_clearance[i])
+        cs = batch.collision_steps(i)
+        m.n_collisions = len(cs)
+        for name in ("b_before", "b_after", "eligibility"):
+            t = getattr(m, name)
+            for term, v in zip(terms, getattr(batch, name)[i].tolist(), strict=True):
+                setattr(t, term, v)
+        m.collision_steps.extend(cs)
+        s0 = int(batch.robot_steps[i, 0])
+        m.x.extend(batch.robot_positions[i, 0, : s0 + 1, 0].tolist())
+        m.y.extend(batch.robot_positions[i, 0, : s0 + 1, 1].tolist())
+        m.vx.extend(batch.robot_velocities[i, 0, :s0, 0].tolist())
+        m.vy.extend(batch.robot_velocities[i, 0, :s0, 1].tolist())
+        for r in range(batch.robots):
+            k = int(batch.robot_steps[i, r])
+            rob = m.robots.add(name=names[r])
+            rob.x.extend(batch.robot_positions[i, r, : k + 1, 0].tolist())
+            rob.y.extend(batch.robot_positions[i, r, : k + 1, 1].tolist())
+            rob.arrived = bool(batch.robot_arrived[i, r])
+            rob.arrival_time = k if batch.robot_arrived[i, r] else -1
+            rob.collision_steps.extend((np.flatnonzero(batch.robot_collided[i, r, :k]) + 1).tolist())
+            rob.min_clearance = float(batch.robot_min_clearance[i, r])
+            rob.R, rob.R_time, rob.R_dist = (float(batch.robot_R[i, r]), float(batch.robot_R_time[i, r]),
+                                             float(batch.robot_R_dist[i, r]))  # fmt: skip
+        for p, t in zip(*np.nonzero(batch.pair_collided[i, :, :n])):
+            a, b = pair[p]
+            m.robot_collisions.add(a=a, b=b, step=int(t) + 1)
+        if np.isfinite(batch.min_robot_distance[i]):
+            m.min_robot_distance = float(batch.min_robot_distance[i])
+        out.append(m.SerializeToString())
+    return out
 
 
 # ------------------------------------------------------------------- fast encoder

@@ -27,7 +27,7 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from pathplan import __version__
 from pathplan.config import Experiment, World
-from pathplan.core.records import EpisodeBatch
+from pathplan.core.records import EpisodeBatch, TeamBatch
 from pathplan.errors import PathplanError
 from pathplan.runlog import field as field_log
 from pathplan.runlog import schema
@@ -44,7 +44,7 @@ from pathplan.runlog.files import (
     log_time,
     next_seq,
 )
-from pathplan.runlog.scenes import path_scene, world_scene
+from pathplan.runlog.scenes import path_scene, team_path_scene, world_scene
 
 
 def _config_json(world: World, experiment: Experiment, first_episode: int | None) -> dict[str, Any]:
@@ -198,7 +198,9 @@ class RunLog:
         self._since_flush = 0
         self._last: tuple[int, np.ndarray, list[int], dict] | None = None  # last episode, for its /path
         self._last_path = -1
-        self._last_b: list[float] = list(experiment.objective.weights)
+        self._last_b: list[float] = list(experiment.objective.initial_weights())
+        self._team_names = [r.name for r in world.team]
+        self._team_terms = ["goal", "smth", "clsn"] + [name for name, _ in experiment.objective.interaction_terms()]
         self._thread = threading.Thread(target=self._run, name="pathplan-log-writer", daemon=True)
         self._thread.start()
 
@@ -306,7 +308,10 @@ class RunLog:
     def _write_batch(self, batch: EpisodeBatch) -> None:
         """Episodes in segments that end at a file limit, a ``/path`` episode or a flush, so
         the file stays in ``log_time`` order and each segment is one bulk append."""
-        msgs = schema.encode_batch(batch)
+        if isinstance(batch, TeamBatch):  # every robot's path (docs/log-schema.md)
+            msgs = schema.encode_team(batch, self._team_names, self._team_terms)
+        else:
+            msgs = schema.encode_batch(batch)
         index = batch.index[: batch.n]
         n = batch.n
         every = self.path_every
@@ -357,7 +362,12 @@ class RunLog:
 
     def _write_path(self, batch: EpisodeBatch, i: int, t: int) -> None:
         n = int(batch.steps[i])
-        up = path_scene(batch.positions[i, : n + 1], batch.collision_steps(i), t, self._path_info(batch, i))
+        if isinstance(batch, TeamBatch):  # every robot's path, one colour each
+            paths = [batch.robot_positions[i, r, : int(batch.robot_steps[i, r]) + 1] for r in range(batch.robots)]
+            coll = [(np.flatnonzero(batch.robot_collided[i, r]) + 1).tolist() for r in range(batch.robots)]
+            up = team_path_scene(paths, coll, t, self._path_info(batch, i))
+        else:
+            up = path_scene(batch.positions[i, : n + 1], batch.collision_steps(i), t, self._path_info(batch, i))
         self._file.w.add_message(self._file.ch_path, t, up.SerializeToString(), t)
         self._last_path = int(batch.index[i])
 

@@ -43,11 +43,17 @@ def _vec3(x: Any) -> bool:
     return isinstance(x, list) and len(x) == 3 and all(_num(v) for v in x)
 
 
+def _terms(x: Any) -> bool:
+    """One weight per column of the objective: 3, or a team's 3 to 5 (docs/model.md section 13)."""
+    return isinstance(x, list) and len(x) in (3, 4, 5) and all(_num(v) for v in x)
+
+
 def _weights(x: Any) -> bool:
-    """3 numbers, or a weight field's rows of 3 (at most MAX_FIELD_CELLS^2 of them)."""
+    """3 numbers (a team's 3 to 5: one per column of its objective), or a weight field's rows of 3
+    (at most MAX_FIELD_CELLS^2 of them)."""
     from pathplan.config.limits import MAX_FIELD_CELLS
 
-    if _vec3(x):
+    if _terms(x):
         return True
     return isinstance(x, list) and 0 < len(x) <= MAX_FIELD_CELLS**2 and all(_vec3(r) for r in x)
 
@@ -83,13 +89,13 @@ def parse(text: str, path: Path) -> tuple[LearnerState, dict, dict]:
     if not isinstance(d, dict):
         raise PathplanError(f"{path}: expected a JSON object")
     checks = {
-        "b": (_weights, "3 finite numbers (or rows of 3 for a weight field)"),
+        "b": (_weights, "3 finite numbers (a team's 3 to 5, or rows of 3 for a weight field)"),
         "episode": (lambda x: _int(x, 0), "an integer >= 0"),
         "baseline": (_num, "a finite number"),
-        "grad": (_weights, "3 finite numbers (or rows of 3 for a weight field)"),
+        "grad": (_weights, "3 finite numbers (a team's 3 to 5, or rows of 3 for a weight field)"),
         "rng": (_rng_ok, "a PCG64 generator state"),
         "inputs": (_inputs_ok, "the sha256 and content of world.yaml and experiment.yaml"),
-        "totals": (_totals_ok, "initial (3 numbers), wall_seconds >= 0 and collision_episodes >= 0"),
+        "totals": (_totals_ok, "initial (3 numbers, a team's 3 to 5), wall_seconds >= 0 and collision_episodes >= 0"),
     }
     for key, (ok, what) in checks.items():
         if key not in d:
@@ -123,7 +129,7 @@ def _totals_ok(x: Any) -> bool:
         and _num(x.get("wall_seconds"))
         and x["wall_seconds"] >= 0
         and _int(x.get("collision_episodes"), 0)
-        and _vec3(x.get("initial"))
+        and _terms(x.get("initial"))
     )
 
 

@@ -102,7 +102,7 @@ def start(world: World, experiment: Experiment, out_dir: Path | None = None, roo
         runs.save_inputs(run_dir, world, experiment)
         # A checkpoint at episode 0, so a run killed before its first periodic one can be resumed.
         state = LearnerState.start(experiment)
-        totals = {"initial": list(experiment.objective.weights), "wall_seconds": 0.0, "collision_episodes": 0}
+        totals = {"initial": list(experiment.objective.initial_weights()), "wall_seconds": 0.0, "collision_episodes": 0}
         runs.save_checkpoint(run_dir, state, ckpt.record(run_dir), totals)
     return run_dir
 
@@ -112,7 +112,7 @@ def health(
 ) -> dict[str, str]:
     """Signs that a run has died silently or diverges (docs/model.md). ``before``: b at the chunk's start."""
     found = {}
-    b = state.b.reshape(-1, 3)  # a weight field: every cell's
+    b = state.b.reshape(-1, 3) if state.b.ndim == 2 else state.b[None]  # a weight field: every cell's
     if initial is not None and before is not None:
         msg = diverging(np.broadcast_to(initial, b.shape), np.reshape(before, b.shape), b)
         if msg is not None:

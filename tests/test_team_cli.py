@@ -1,0 +1,95 @@
+"""Teams through the command line: plan --json, evaluate, learn with its log, replay."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from runs_helpers import invoke
+
+from pathplan.config import load_experiment, load_world
+from pathplan.core.team import TeamScene
+from pathplan.learn.reinforce import LearnerState, run
+from pathplan.learn.team import team_chunk
+from pathplan.runlog import read_log
+from pathplan.runlog.decode import message_to_dict, parse
+from pathplan.runlog.schema import encode_team
+
+ROOT = Path(__file__).resolve().parents[1]
+SWAP, CROSS = ROOT / "worlds" / "team_swap.yaml", ROOT / "worlds" / "team_crossing.yaml"
+TEAM = ROOT / "experiments" / "team.yaml"
+
+
+def test_plan_json_gives_one_trajectory_per_robot():
+    res = invoke("plan", CROSS, "-e", TEAM, "--json", "--seed", "2")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    assert [r["name"] for r in doc["robots"]] == ["east", "west", "north", "south"]
+    assert doc["terms"] == ["goal", "smth", "clsn", "rep"]
+    for r in doc["robots"]:
+        assert {"trajectory", "velocities", "arrived", "arrival_time", "collision_steps", "R"} <= set(r)
+        assert len(r["trajectory"]) == len(r["velocities"]) + 1
+    # the team summary agrees with its robots
+    assert doc["arrived"] == all(r["arrived"] for r in doc["robots"])
+    assert doc["R"] == np.mean([r["R"] for r in doc["robots"]])
+    for c in doc["collision_pairs"]:
+        a, b = (next(r for r in doc["robots"] if r["name"] == n) for n in c["robots"])
+        assert c["step"] in a["collision_steps"] or a["min_clearance"] == 0.0
+        assert a["min_clearance"] == 0.0 and b["min_clearance"] == 0.0  # a robot collision zeroes both clearances
+    assert doc["min_inter_robot_distance"] > 0
+
+
+def test_plan_deterministic_swap_and_its_figure(tmp_path):
+    res = invoke("plan", SWAP, "-e", TEAM, "-d", "--plot", tmp_path / "swap.png")
+    assert res.exit_code == 0, res.output
+    assert "robot east" in res.output and "robot west" in res.output
+    assert (tmp_path / "swap.png").stat().st_size > 10_000
+
+
+def test_evaluate_reports_the_multi_robot_metrics():
+    res = invoke("evaluate", SWAP, "-e", TEAM, "-n", "50", "--json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)["initial"]["stochastic"]
+    for key in ("success_rate", "robot_robot_collision_rate", "robot_obstacle_collision_rate", "makespan",
+                "sum_of_arrival_times", "min_inter_robot_distance"):  # fmt: skip
+        assert key in doc
+    assert doc["success_rate"] <= 1 - doc["robot_robot_collision_rate"]
+
+
+def test_the_log_holds_every_robots_path(tmp_path):
+    exp = load_experiment(TEAM)
+    team = TeamScene.build(load_world(CROSS), exp)
+    rows = []
+    run(team, exp, LearnerState.start(exp), 30, runner=team_chunk, chunk=30,
+        on_chunk=lambda batch, _s: rows.append(batch.copy()))  # fmt: skip
+    batch = rows[0]
+    for i, data in enumerate(encode_team(batch, list(team.names), list(team.term_names))):
+        d = message_to_dict(parse(data))
+        assert [r["name"] for r in d["robots"]] == list(team.names)
+        for r, rob in enumerate(d["robots"]):
+            k = batch.robot_steps[i, r]
+            assert np.array_equal(rob["trajectory"], batch.robot_positions[i, r, : k + 1])
+            assert rob["R"] == batch.robot_R[i, r]
+        assert len(d["collision_pairs"]) == int(batch.pair_collided[i].sum())
+        assert d["interaction_b_after"][0] == batch.b_after[i, 3]
+        assert d["R"] == batch.R[i]
+
+
+def test_learn_a_team_logs_plots_and_replays(tmp_path):
+    out = tmp_path / "run"
+    res = invoke("learn", SWAP, "-e", TEAM, "--episodes", 1500, "--out", out, "--quiet")
+    assert res.exit_code == 0, res.output
+    final = json.loads((out / "weights.json").read_text())["final"]
+    assert len(final) == 4
+    log = read_log(out)
+    assert len(log) == 1500
+    last = log.episode(1499)
+    assert len(last["robots"]) == 2 and last["interaction_b_after"][0] == final[3]
+    assert (out / "fig6_path_learned.png").exists()
+    res = invoke("evaluate", "--from", out, "-n", "20", "--json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output)["learned"]["weights"] == final
+    res = invoke("learn", "--resume", out, "--episodes", 2000, "--quiet", "--no-plots")
+    assert res.exit_code == 0, res.output
+    assert len(read_log(out)) == 2000
