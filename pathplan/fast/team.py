@@ -28,10 +28,8 @@ from pathplan.fast.chunk import reward
 from pathplan.fast.geometry import segment_clearance
 from pathplan.fast.step import (
     EXP_CUT,
-    dist_at,
     draw,
     energy_window,
-    lookup,
     min_lanes,
     sums,
     survivor_terms,
@@ -69,6 +67,22 @@ class Team(NamedTuple):
 
 
 @njit(cache=True, nogil=True)
+def lookup_at(dg, ec, lo, nx, ny, jx, jy, x, y, gx, gy, D_clsn):
+    """:func:`pathplan.fast.step.lookup` in the robot's table at offset ``lo`` of the flat tables."""
+    if 0 <= jx < nx and 0 <= jy < ny:
+        return dg[lo + jx * ny + jy], ec[lo + jx * ny + jy]
+    return math.hypot(gx - x, gy - y), D_clsn
+
+
+@njit(cache=True, nogil=True)
+def dist_at_(dist, lo, nx, ny, jx, jy):
+    """:func:`pathplan.fast.step.dist_at` in the robot's table at offset ``lo``."""
+    if 0 <= jx < nx and 0 <= jy < ny:
+        return dist[lo + jx * ny + jy]
+    return 0.0
+
+
+@njit(cache=True, nogil=True)
 def team_update(lp, b, grad, counters, R, el):
     """:func:`pathplan.learn.reinforce.apply_update` for one weight vector of any length."""
     episode = int(counters[0])
@@ -96,6 +110,7 @@ def interaction(i, rx, ry, px, py, rho, inter, cvx, cvy, Erep, Eatt):
     """Repulsion and attraction (:mod:`pathplan.core.interaction`) of robot ``i``'s K candidates
     against the others at ``(px, py)``, into ``Erep``, ``Eatt``."""
     R = len(px)
+    has_att = inter[3] > 0
     L_rr, D_rr, d_0 = inter[1], inter[2], inter[4]
     for k in range(len(cvx)):
         nx_ = rx + cvx[k]
@@ -105,10 +120,18 @@ def interaction(i, rx, ry, px, py, rho, inter, cvx, cvy, Erep, Eatt):
         for j in range(R):
             if j == i:
                 continue
-            d = math.hypot(nx_ - px[j], ny_ - py[j])
-            g = min(g, d - (rho[i] + rho[j]))
-            x = max(d - d_0, 0.0)
-            a += x * x
+            dx = nx_ - px[j]
+            dy = ny_ - py[j]
+            reach = L_rr + (rho[i] + rho[j])
+            # hypot (the reference's) only where the gap may be within L_rr, or for the attraction:
+            # beyond, the repulsion is -L_rr^2 whatever the rounding (a margin of 1e-9 relative)
+            if has_att or dx * dx + dy * dy <= reach * reach * (1.0 + 1e-9):
+                d = math.hypot(dx, dy)
+                g = min(g, d - (rho[i] + rho[j]))
+                x = max(d - d_0, 0.0)
+                a += x * x
+            else:
+                g = min(g, reach + 1.0)
         if g == np.inf:
             Erep[k] = -L_rr * L_rr
         else:
@@ -161,12 +184,12 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
         for q in range(max_steps):
             o_coll[e, q] = False
         for i in range(R):
-            lo, hi, ny = tm.tb[i], tm.tb[i + 1], tm.ny[i]
+            lo, ny = tm.tb[i], tm.ny[i]
             rx[i], ry[i] = tm.start[i, 0], tm.start[i, 1]
             pvx[i], pvy[i] = tm.v0[i, 0], tm.v0[i, 1]
             ixs[i], iys[i] = tm.sx[i], tm.sy[i]
-            dgr[i], _ = lookup(tm.dg[lo:hi], tm.ec[lo:hi], tm.nx[i], ny, ixs[i], iys[i], rx[i], ry[i],
-                               tm.goal[i, 0], tm.goal[i, 1], D_clsn)  # fmt: skip
+            dgr[i], _ = lookup_at(tm.dg, tm.ec, lo, tm.nx[i], ny, ixs[i], iys[i], rx[i], ry[i],
+                                  tm.goal[i, 0], tm.goal[i, 1], D_clsn)  # fmt: skip
             clear[i] = tm.dist_start[i]
             rclear[i] = np.inf
             arrived[i] = dgr[i] <= tm.goal_radius[i]
@@ -203,17 +226,19 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
             for i in range(R):
                 if not active[i]:
                     continue
-                lo, hi, nx, ny = tm.tb[i], tm.tb[i + 1], tm.nx[i], tm.ny[i]
-                dg_tab, ec_tab, off = tm.dg[lo:hi], tm.ec[lo:hi], tm.off[i]
+                lo, nx, ny = tm.tb[i], tm.nx[i], tm.ny[i]
+                dg_tab, ec_tab, off = tm.dg, tm.ec, tm.off[i]  # robot i's table: at offset lo
                 ix, iy = ixs[i], iys[i]
                 fast = nv <= ix < nx - nv and nv <= iy < ny - nv
-                base = (ix - nv) * ny + iy
+                base = lo + (ix - nv) * ny + iy
                 if fast:
                     energy_window(dg_tab, ec_tab, ny, base, dgr[i], pvx[i], pvy[i], b0, b1, b2, col_vx, col_h,
                                   col_k0, cvy, Ev)  # fmt: skip
                 else:
-                    terms_slow(dg_tab, ec_tab, nx, ny, ix, iy, rx[i], ry[i], tm.goal[i, 0], tm.goal[i, 1], D_clsn,
-                               dgr[i], pvx[i], pvy[i], b0, b1, b2, cix, ciy, cvx, cvy, Eg, Es, Ec, Ev)  # fmt: skip
+                    hi = tm.tb[i + 1]
+                    terms_slow(dg_tab[lo:hi], ec_tab[lo:hi], nx, ny, ix, iy, rx[i], ry[i], tm.goal[i, 0],
+                               tm.goal[i, 1], D_clsn, dgr[i], pvx[i], pvy[i], b0, b1, b2, cix, ciy, cvx, cvy,
+                               Eg, Es, Ec, Ev)  # fmt: skip
                 if has_rep or has_att:
                     interaction(i, rx[i], ry[i], px, py, tm.rho, tm.inter, cvx, cvy, Erep, Eatt)
                     for k in range(K):  # in the order of objective.energy: column 4, then 5
@@ -226,16 +251,18 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
                 survivor_terms(ks, n, fast, dg_tab, ec_tab, base, off, dgr[i], pvx[i], pvy[i], cvx, cvy, Eg, Es,
                                Ec, cg, cs, cc, d)  # fmt: skip
                 nb = (n + 3) // 4
-                for j in range(4 * nb):
-                    cr[j] = Erep[ks[j]] if j < n and has_rep else 0.0
-                    ca[j] = Eatt[ks[j]] if j < n and has_att else 0.0
+                if has_rep or has_att:
+                    for j in range(4 * nb):
+                        cr[j] = Erep[ks[j]] if j < n and has_rep else 0.0
+                        ca[j] = Eatt[ks[j]] if j < n and has_att else 0.0
                 weights(d, inv_T, 4 * nb, w, wbits, wscale)  # Eq. (7), unnormalised
                 total, sg, ss, sc = sums(w, cg, cs, cc, nb, blk)
                 sr = 0.0
                 sa = 0.0
-                for j in range(4 * nb):
-                    sr += w[j] * cr[j]
-                    sa += w[j] * ca[j]
+                if has_rep or has_att:
+                    for j in range(4 * nb):
+                        sr += w[j] * cr[j]
+                        sa += w[j] * ca[j]
                 j = draw(w, blk, nb, n, uniforms[e, t * R + i] * total)
                 chosen[i] = ks[j]
                 # eligibility of robot i's own policy, Eq. (14)-(15)
@@ -252,13 +279,11 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
                 if not active[i]:
                     continue
                 k = chosen[i]
-                nx, ny = tm.nx[i], tm.ny[i]
-                lo, hi = tm.tb[i], tm.tb[i + 1]
-                dist_tab = tm.dist[lo:hi]
+                nx, ny, lo = tm.nx[i], tm.ny[i], tm.tb[i]
                 vx, vy = cvx[k], cvy[k]
                 nrx, nry = rx[i] + vx, ry[i] + vy
                 ixn, iyn = ixs[i] + cix[k], iys[i] + ciy[k]
-                bound = min(dist_at(dist_tab, nx, ny, ixs[i], iys[i]), dist_at(dist_tab, nx, ny, ixn, iyn))
+                bound = min(dist_at_(tm.dist, lo, nx, ny, ixs[i], iys[i]), dist_at_(tm.dist, lo, nx, ny, ixn, iyn))
                 bound -= 0.5 * math.sqrt(vx * vx + vy * vy) + 1e-9 * (1.0 + bound)
                 if not (bound > clear[i] and bound > 0.0):
                     seg = segment_clearance(rx[i], ry[i], nrx, nry, W, H, tm.rho[i], poly_x, poly_y, poly_off, circles)
@@ -274,8 +299,8 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
                 ixs[i], iys[i] = ixn, iyn
                 pvx[i], pvy[i] = vx, vy
                 steps[i] += 1
-                dgr[i], _ = lookup(tm.dg[lo:hi], tm.ec[lo:hi], nx, ny, ixn, iyn, nrx, nry, tm.goal[i, 0],
-                                   tm.goal[i, 1], D_clsn)  # fmt: skip
+                dgr[i], _ = lookup_at(tm.dg, tm.ec, lo, nx, ny, ixn, iyn, nrx, nry, tm.goal[i, 0], tm.goal[i, 1],
+                                      D_clsn)  # fmt: skip
                 arrived[i] = dgr[i] <= tm.goal_radius[i]
             t += 1
             p = 0
