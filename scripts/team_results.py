@@ -60,7 +60,7 @@ def experiment_for(name: str, terms: str) -> Experiment:
 
 
 def one(world_name: str, exp: Experiment, seed: int, episodes: int, n_eval: int, figures: bool) -> dict:
-    world = load_world(ROOT / "worlds" / f"{world_name}.yaml")
+    world = load_world(ROOT / "worlds" / "teams" / f"{world_name}.yaml")
     exp = exp.model_copy(update={"learning": exp.learning.model_copy(update={"seed": seed, "episodes": episodes})})
     team = TeamScene.build(world, exp)
     runner, note = runner_for(team, exp)

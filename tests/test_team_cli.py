@@ -17,7 +17,7 @@ from pathplan.runlog.decode import message_to_dict, parse
 from pathplan.runlog.schema import encode_team
 
 ROOT = Path(__file__).resolve().parents[1]
-SWAP, CROSS = ROOT / "worlds" / "team_swap.yaml", ROOT / "worlds" / "team_crossing.yaml"
+SWAP, CROSS = ROOT / "worlds" / "teams" / "team_swap.yaml", ROOT / "worlds" / "teams" / "team_crossing.yaml"
 TEAM = ROOT / "experiments" / "team.yaml"
 
 

@@ -152,11 +152,12 @@ def _bundled_dirs(kind: str) -> list[Path]:
 
 
 def bundled(kind: str) -> dict[str, Path]:
-    """Bundled ``worlds`` or ``experiments``: name -> file (installed package or source tree)."""
+    """Bundled ``worlds`` or ``experiments``: name -> file (installed package or source tree); the
+    team worlds (several robots) are in ``worlds/teams/``, beside the one-robot worlds."""
     found: dict[str, Path] = {}
     for d in _bundled_dirs(kind):
         if d.is_dir():
-            for f in sorted(d.glob("*.yaml")):
+            for f in sorted(d.glob("*.yaml")) + sorted(d.glob("teams/*.yaml")):  # teams: several robots
                 found.setdefault(f.stem, f)
     return found
 
