@@ -66,14 +66,16 @@ def classic_doc() -> dict:
 def once(mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
     import numpy as np
 
-    from pathplan.config import load_experiment, load_world, parse
+    from pathplan.config import load_world, parse
     from pathplan.learn.reinforce import LearnerState
 
-    exp = load_experiment(ROOT / "experiments" / "team.yaml")
-    if mode != "team" or R == 1:  # one robot: no interaction terms (the one-robot kernel's work)
-        data = exp.model_dump(mode="json")
-        data["objective"].pop("interaction", None)
-        exp = parse(type(exp), data, "team without interaction")
+    from pathplan.config import Experiment
+
+    data = yaml.safe_load((ROOT / "experiments" / "team.yaml").read_text())
+    if mode != "team" or R == 1:  # one robot: no interaction terms (the one-robot kernel's work),
+        data["objective"].pop("interaction", None)  # and a file the base package can read
+        data["reward"].pop("team", None)
+    exp = parse(Experiment, data, "experiments/team.yaml")
     path = tmp / f"{mode}_{R}.yaml"
     path.write_text(yaml.safe_dump(classic_doc() if mode == "classic" else world_doc(R)))
     world = load_world(path)

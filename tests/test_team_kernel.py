@@ -38,6 +38,9 @@ def assert_agree(team, exp, n, chunk=40):
         for f in EXACT:
             assert np.array_equal(getattr(a, f)[: a.n], getattr(b, f)[: b.n]), f
         for i in range(a.n):
+            n = a.steps[i]  # the team's fields: robot 0's path over the whole episode
+            assert np.array_equal(a.positions[i, : n + 1], b.positions[i, : n + 1])
+            assert np.array_equal(a.positions[i, : n + 1], a.robot_positions[i, 0, : n + 1])
             for r in range(a.robots):
                 m = a.robot_steps[i, r]
                 assert np.array_equal(a.robot_positions[i, r, : m + 1], b.robot_positions[i, r, : m + 1])

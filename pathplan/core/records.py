@@ -111,7 +111,8 @@ class TeamBatch(EpisodeBatch):
     """``n`` episodes of a team of ``R`` robots (``docs/model.md``, section 13).
 
     The inherited fields are the team's: steps = the episode's length (the last
-    arrival, or max_steps); positions, velocities robot 0's; collided (cap, S): any
+    arrival, or max_steps); positions, velocities robot 0's (standing still once it
+    arrived); collided (cap, S): any
     robot hit an obstacle or another robot on that step; arrived: all robots
     arrived; min_clearance: the smallest over robots; R, R_time, R_dist: the team's
     (mean or worst over robots); b_*, eligibility (cap, 3 + m). For one robot they

@@ -39,6 +39,7 @@ from pathplan.fast.step import (
 )
 from pathplan.fast.structs import Learning, RewardParams, Work
 from pathplan.fast.tables import ChunkRunner
+from pathplan.fast.team_step import dist_at_, interaction, lookup_at, team_update
 
 seg_distance = njit(cache=True, nogil=True)(planar.point_segment_distance)
 
@@ -64,79 +65,6 @@ class Team(NamedTuple):
     dist_start: np.ndarray  # (R,)
     inter: np.ndarray  # (5,): has_rep, L_rr, D_rr, has_att, d_0
     worst: bool
-
-
-@njit(cache=True, nogil=True)
-def lookup_at(dg, ec, lo, nx, ny, jx, jy, x, y, gx, gy, D_clsn):
-    """:func:`pathplan.fast.step.lookup` in the robot's table at offset ``lo`` of the flat tables."""
-    if 0 <= jx < nx and 0 <= jy < ny:
-        return dg[lo + jx * ny + jy], ec[lo + jx * ny + jy]
-    return math.hypot(gx - x, gy - y), D_clsn
-
-
-@njit(cache=True, nogil=True)
-def dist_at_(dist, lo, nx, ny, jx, jy):
-    """:func:`pathplan.fast.step.dist_at` in the robot's table at offset ``lo``."""
-    if 0 <= jx < nx and 0 <= jy < ny:
-        return dist[lo + jx * ny + jy]
-    return 0.0
-
-
-@njit(cache=True, nogil=True)
-def team_update(lp, b, grad, counters, R, el):
-    """:func:`pathplan.learn.reinforce.apply_update` for one weight vector of any length."""
-    episode = int(counters[0])
-    baseline = counters[1]
-    adv = R
-    if lp.baseline > 0:
-        adv = R - baseline
-        rate = max(1.0 / (episode + 1), 1.0 / lp.baseline)
-        baseline += rate * (R - baseline)
-    for k in range(len(b)):
-        grad[k] += adv * el[k]
-    episode += 1
-    if episode % lp.batch == 0:
-        for k in range(len(b)):
-            b[k] += lp.epsilon * grad[k]  # Eq. (16)
-            grad[k] = 0.0
-            if lp.clip:
-                b[k] = max(b[k], 0.0)
-    counters[0] = episode
-    counters[1] = baseline
-
-
-@njit(cache=True, nogil=True)
-def interaction(i, rx, ry, px, py, rho, inter, cvx, cvy, Erep, Eatt):
-    """Repulsion and attraction (:mod:`pathplan.core.interaction`) of robot ``i``'s K candidates
-    against the others at ``(px, py)``, into ``Erep``, ``Eatt``."""
-    R = len(px)
-    has_att = inter[3] > 0
-    L_rr, D_rr, d_0 = inter[1], inter[2], inter[4]
-    for k in range(len(cvx)):
-        nx_ = rx + cvx[k]
-        ny_ = ry + cvy[k]
-        g = np.inf
-        a = 0.0
-        for j in range(R):
-            if j == i:
-                continue
-            dx = nx_ - px[j]
-            dy = ny_ - py[j]
-            reach = L_rr + (rho[i] + rho[j])
-            # hypot (the reference's) only where the gap may be within L_rr, or for the attraction:
-            # beyond, the repulsion is -L_rr^2 whatever the rounding (a margin of 1e-9 relative)
-            if has_att or dx * dx + dy * dy <= reach * reach * (1.0 + 1e-9):
-                d = math.hypot(dx, dy)
-                g = min(g, d - (rho[i] + rho[j]))
-                x = max(d - d_0, 0.0)
-                a += x * x
-            else:
-                g = min(g, reach + 1.0)
-        if g == np.inf:
-            Erep[k] = -L_rr * L_rr
-        else:
-            Erep[k] = D_rr if g <= 0.0 else -(min(g, L_rr) * min(g, L_rr))
-        Eatt[k] = a
 
 
 @njit(cache=True, nogil=True)
@@ -353,10 +281,10 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
             for q in range(steps[i] + 1, max_steps + 1):
                 r_pos[e, i, q, 0] = rx[i]
                 r_pos[e, i, q, 1] = ry[i]
-        for q in range(steps[0] + 1):
+        for q in range(n_steps + 1):  # robot 0's, standing still once arrived
             o_pos[e, q, 0] = r_pos[e, 0, q, 0]
             o_pos[e, q, 1] = r_pos[e, 0, q, 1]
-        for q in range(steps[0]):
+        for q in range(n_steps):
             o_vel[e, q, 0] = r_vel[e, 0, q, 0]
             o_vel[e, q, 1] = r_vel[e, 0, q, 1]
         o_steps[e] = n_steps

@@ -42,9 +42,8 @@ def record(out: TeamBatch, i: int, ep: TeamEpisode, R: int) -> None:
         out.pair_collided[i, index[(a, b)], t - 1] = True
         out.collided[i, t - 1] = True
     out.min_robot_distance[i] = ep.min_robot_distance
-    first = ep.robots[0]
-    out.positions[i, : first.steps + 1] = first.positions
-    out.velocities[i, : first.steps] = first.velocities
+    out.positions[i, : n + 1] = out.robot_positions[i, 0, : n + 1]  # robot 0's, standing still once arrived
+    out.velocities[i, :n] = out.robot_velocities[i, 0, :n]
     out.arrived[i] = ep.arrived
     out.min_clearance[i] = min(rob.min_clearance for rob in ep.robots)
     out.R[i], out.R_time[i], out.R_dist[i] = ep.R, ep.R_time, ep.R_dist
