@@ -66,10 +66,8 @@ def classic_doc() -> dict:
 def once(mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
     import numpy as np
 
-    from pathplan.config import load_world, parse
+    from pathplan.config import Experiment, load_world, parse
     from pathplan.learn.reinforce import LearnerState
-
-    from pathplan.config import Experiment
 
     data = yaml.safe_load((ROOT / "experiments" / "team.yaml").read_text())
     if mode != "team" or R == 1:  # one robot: no interaction terms (the one-robot kernel's work),
