@@ -27,6 +27,7 @@ from pathplan import config
 from pathplan.config import Experiment, World
 from pathplan.core.objective import Scene
 from pathplan.core.records import EpisodeBatch
+from pathplan.core.team import build_scene
 from pathplan.errors import PathplanError
 from pathplan.learn.health import diverging
 from pathplan.learn.reinforce import LearnerState, run
@@ -101,7 +102,7 @@ def start(world: World, experiment: Experiment, out_dir: Path | None = None, roo
         runs.save_inputs(run_dir, world, experiment)
         # A checkpoint at episode 0, so a run killed before its first periodic one can be resumed.
         state = LearnerState.start(experiment)
-        totals = {"initial": list(experiment.objective.weights), "wall_seconds": 0.0, "collision_episodes": 0}
+        totals = {"initial": list(experiment.objective.initial_weights()), "wall_seconds": 0.0, "collision_episodes": 0}
         runs.save_checkpoint(run_dir, state, ckpt.record(run_dir), totals)
     return run_dir
 
@@ -111,7 +112,7 @@ def health(
 ) -> dict[str, str]:
     """Signs that a run has died silently or diverges (docs/model.md). ``before``: b at the chunk's start."""
     found = {}
-    b = state.b.reshape(-1, 3)  # a weight field: every cell's
+    b = state.b.reshape(-1, 3) if state.b.ndim == 2 else state.b[None]  # a weight field: every cell's
     if initial is not None and before is not None:
         msg = diverging(np.broadcast_to(initial, b.shape), np.reshape(before, b.shape), b)
         if msg is not None:
@@ -191,7 +192,7 @@ def preflight(world: World, experiment: Experiment, path_every: int, disk_dir: P
     """A new run's log size and time (:mod:`pathplan.runs.estimate`), checked before anything is written."""
     from pathplan.learn.runner import runner_for
 
-    scene = Scene.build(world, experiment)
+    scene = build_scene(world, experiment)
     runner, _ = runner_for(scene, experiment)
     state = LearnerState.start(experiment)
     est = estimate.probe(scene, experiment, state, experiment.learning.episodes, runner, path_every)
@@ -263,7 +264,7 @@ def train(
     if state.episode == total and resuming:  # finished already: nothing to add to its log
         return done
 
-    scene = Scene.build(world, exp)
+    scene = build_scene(world, exp)  # a team's TeamScene (docs/model.md section 13)
     runner, note = runner_for(scene, exp)
     if note and on_warning is not None:
         on_warning(note)
