@@ -93,3 +93,35 @@ def test_learn_a_team_logs_plots_and_replays(tmp_path):
     res = invoke("learn", "--resume", out, "--episodes", 2000, "--quiet", "--no-plots")
     assert res.exit_code == 0, res.output
     assert len(read_log(out)) == 2000
+
+
+def test_one_robot_commands_refuse_a_team_naming_it(tmp_path):
+    """tune, bench, sweep and the environment plan one robot: a team is refused (exit 2), not
+    silently planned as its first robot; a robots: list of one is the classic world and passes."""
+    from runs_helpers import refused
+
+    from pathplan.core.team import one_robot
+    from pathplan.env.plan import PlanEnv
+    from pathplan.errors import PathplanError
+
+    out = tmp_path / "tune"
+    refused(
+        invoke("tune", SWAP, "-e", TEAM, "--method", "random", "--budget", "1000", "--out", out),
+        "team_swap",
+        "2 robots",
+        "tune",
+    )
+    assert not out.exists()
+    refused(invoke("bench", SWAP, "-e", TEAM), "team_swap", "bench")
+    # interaction terms alone make a team too (the experiment names the repulsion)
+    refused(invoke("bench", ROOT / "worlds" / "fig1.yaml", "-e", TEAM), "fig1", "objective.interaction")
+    spec = tmp_path / "s.yaml"
+    spec.write_text(f"worlds: [{SWAP}]\nexperiment: {TEAM}\ngrid: {{learning.seed: [0]}}\nepisodes: 100\n")
+    refused(invoke("sweep", spec, "--out", tmp_path / "sw", "--workers", "1"), "team_swap", "sweep")
+    try:
+        PlanEnv(SWAP, TEAM)
+        raise AssertionError("the environment accepted a team")
+    except PathplanError as err:
+        assert "team_swap" in str(err) and "2 robots" in str(err)
+    one = load_world(SWAP).model_copy(update={"robots": load_world(SWAP).robots[:1]})
+    one_robot(one, load_experiment(ROOT / "experiments" / "paper.yaml"), "tune")  # passes

@@ -35,6 +35,18 @@ def is_team(world: World, experiment: Experiment) -> bool:
     return world.robots is not None or experiment.objective.interaction is not None
 
 
+def one_robot(world: World, experiment: Experiment, what: str) -> None:
+    """Refuse several robots or interaction terms where ``what`` plans one robot, naming the world.
+    A ``robots:`` list of one with no interaction term is the classic world and passes."""
+    why = [f"{len(world.team)} robots"] if len(world.team) > 1 else []
+    if experiment.objective.interaction is not None:
+        why.append("interaction terms (objective.interaction)")
+    if why:
+        raise PathplanError(
+            f"{world.name}: {' and '.join(why)}; {what} plans one robot (a team: plan, evaluate, learn)"
+        )
+
+
 def build_scene(world: World, experiment: Experiment) -> Scene | TeamScene:
     """The scene a run plans in: a :class:`TeamScene` for a team (:func:`is_team`), else a :class:`Scene`."""
     return TeamScene.build(world, experiment) if is_team(world, experiment) else Scene.build(world, experiment)

@@ -17,6 +17,7 @@ from pathplan import config
 from pathplan.config import Experiment, World
 from pathplan.core.episode import Walk
 from pathplan.core.objective import Scene
+from pathplan.core.team import one_robot
 from pathplan.errors import PathplanError
 
 REWARDS = ("episode", "dense")
@@ -79,10 +80,7 @@ class PlanEnv(gym.Env):
             raise PathplanError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.reward_mode = reward
         self.render_mode = render_mode
-        if self.world.robots is not None and len(self.world.robots) > 1:
-            raise PathplanError(
-                f"{self.world.name}: a team of {len(self.world.robots)} robots; the environment plans one robot"
-            )
+        one_robot(self.world, self.experiment, "the environment")
         self.scene = Scene.build(self.world, self.experiment)
         self.candidates = self.scene.candidates
         self.d0 = float(np.hypot(*(self.scene.goal - self.scene.start)))

@@ -26,6 +26,7 @@ import numpy as np
 
 from pathplan.config import Experiment, World
 from pathplan.core.objective import Scene
+from pathplan.core.team import one_robot
 from pathplan.learn.budget import Budget
 from pathplan.learn.evaluate import checked_rollout, episodes_at
 from pathplan.learn.reinforce import LearnerState, run
@@ -60,6 +61,8 @@ class Worlds:
     def __init__(self, worlds: list[World], experiment: Experiment) -> None:
         self.worlds = worlds
         self.experiment = experiment
+        for w in worlds:
+            one_robot(w, experiment, "tune")
         self.scenes = [Scene.build(w, experiment) for w in worlds]
         self.notes: list[str] = []
         self.runners = []

@@ -20,6 +20,7 @@ import numpy as np
 from pathplan.config import Experiment, World
 from pathplan.core.objective import Scene
 from pathplan.core.records import EpisodeBatch
+from pathplan.core.team import one_robot
 from pathplan.learn.reinforce import LearnerState
 from pathplan.learn.runner import runner_for
 
@@ -39,6 +40,7 @@ def bench_learn(world: World, experiment: Experiment, episodes: int, repeats: in
     """
     if episodes <= 0 or repeats <= 0:
         raise ValueError("episodes and repeats must be positive")
+    one_robot(world, experiment, "bench")
     scene = Scene.build(world, experiment)
     K = len(scene.candidates)
     t0 = time.perf_counter()
@@ -100,6 +102,7 @@ def bench_pipeline(world: World, experiment: Experiment, episodes: int) -> dict:
 
     if episodes <= 0:
         raise ValueError("episodes must be positive")
+    one_robot(world, experiment, "bench")
     exp = config.with_overrides(experiment, episodes=episodes)
     scene = Scene.build(world, exp)
     warm = LearnerState.start(exp)

@@ -27,6 +27,7 @@ import numpy as np
 from pathplan.analysis import sweep_report
 from pathplan.config import dump
 from pathplan.config.sweep import Point, Sweep
+from pathplan.core.team import one_robot
 from pathplan.errors import PathplanError
 from pathplan.runs import rundir as runs
 from pathplan.runs import training
@@ -96,6 +97,8 @@ def _same_inputs(run_dir: Path, p: Point) -> bool:
 
 def prepare(sweep: Sweep, out: Path) -> list[Path]:
     """The run directory of every point: existing ones checked against the spec, then new ones made."""
+    for p in sweep.points:
+        one_robot(p.world, p.experiment, f"sweep ({p.world_file})")
     dirs = [out / p.name for p in sweep.points]
     for d, p in zip(dirs, sweep.points):
         if (d / "experiment.yaml").exists() and not _same_inputs(d, p):
