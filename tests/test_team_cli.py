@@ -93,3 +93,32 @@ def test_learn_a_team_logs_plots_and_replays(tmp_path):
     res = invoke("learn", "--resume", out, "--episodes", 2000, "--quiet", "--no-plots")
     assert res.exit_code == 0, res.output
     assert len(read_log(out)) == 2000
+
+
+def _near(rgb: np.ndarray, colour, tol: float = 40.0) -> int:
+    """Pixels of ``rgb`` (H, W, 3) within ``tol`` of ``colour`` (RGB in 0..1)."""
+    return int((np.linalg.norm(rgb.astype(float) - np.array(colour) * 255, axis=2) < tol).sum())
+
+
+def test_replay_gif_draws_each_robot_in_its_colour(tmp_path):
+    from PIL import Image
+
+    from pathplan.analysis.team_plots import COLOURS
+
+    out, gif = tmp_path / "run", tmp_path / "team.gif"
+    assert invoke("learn", SWAP, "-e", TEAM, "-n", 20, "--out", out, "--quiet", "--no-plots").exit_code == 0
+    ep = read_log(out).episode(19)
+    res = invoke("replay", out, "--gif", gif)
+    assert res.exit_code == 0, res.output
+    with Image.open(gif) as im:
+        n = im.n_frames
+        im.seek(0)
+        first = np.asarray(im.convert("RGB"))
+        im.seek(n - 1)
+        last = np.asarray(im.convert("RGB"))
+    assert n == max(len(r["trajectory"]) for r in ep["robots"])  # one frame per step of the longest robot
+    blue, orange, green = COLOURS[:3]
+    for colour in (blue, orange):  # robot 0 blue, robot 1 orange: marker and goal star at t = 0 ...
+        assert _near(first, colour) > 30
+        assert _near(last, colour) > _near(first, colour) + 100  # ... and its whole path by the last frame
+    assert _near(last, green) == 0  # a third robot's colour is not used

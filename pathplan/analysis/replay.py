@@ -98,8 +98,44 @@ def sparkline(values: Sequence[float], lo: float | None = None, hi: float | None
     return "".join(out)
 
 
+def _tracks(ep: dict) -> tuple[list[tuple[str, np.ndarray, set[int], tuple]], list[tuple[int, int, int]]]:
+    """An episode's robots as (name, positions (N_i + 1, 2), obstacle-collision steps, colour), and
+    its robot-robot collisions as (i, j, step). One robot is the classic blue one."""
+    if "robots" not in ep:  # one robot (a classic world)
+        return [("robot", np.asarray(ep["trajectory"], float).reshape(-1, 2), set(ep["collision_steps"]), None)], []
+    from pathplan.analysis.team_plots import COLOURS  # robot i in COLOURS[i], as in the team figures
+
+    tracks = [
+        (r["name"], np.asarray(r["trajectory"], float).reshape(-1, 2), set(r["collision_steps"]), COLOURS[i % 10])
+        for i, r in enumerate(ep["robots"])
+    ]
+    index = {name: i for i, (name, *_) in enumerate(tracks)}
+    pairs = [(index[c["robots"][0]], index[c["robots"][1]], int(c["step"])) for c in ep.get("collision_pairs", [])]
+    return tracks, pairs
+
+
+def _team_title(k: int, ep: dict, tracks, pairs) -> str:
+    arrived = [r for r in ep["robots"] if r["arrived"]]
+    times = [r["arrival_time"] for r in arrived]
+    arr = (
+        f"all {len(tracks)} arrived, makespan {max(times)}"
+        if len(arrived) == len(tracks)
+        else (f"{len(arrived)} of {len(tracks)} arrived")
+    )
+    walls = sum(len(c) for _, _, c, _ in tracks)
+    return (
+        f"Episode {k}\n{arr}; robot-robot collisions {len(pairs)}, robot-obstacle {walls}; "
+        f"min distance {ep['min_inter_robot_distance']:.2f}; R = {ep['R']:.2f}"
+    )
+
+
 def episode_gif(log: LogData, k: int, path: str | Path, fps: float = 4.0, dpi: int = 80) -> Path:
-    """Episode ``k`` step by step as an animated GIF (one frame per time step)."""
+    """Episode ``k`` step by step as an animated GIF (one frame per time step).
+
+    A team's episode draws every robot in its own colour (``team_plots.COLOURS``), its
+    goal as a star of that colour, a red cross at its obstacle collisions and a black
+    cross at both robots of a robot-robot collision; an arrived robot stays where it is.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -109,36 +145,56 @@ def episode_gif(log: LogData, k: int, path: str | Path, fps: float = 4.0, dpi: i
     from pathplan.analysis.plots import FIGSIZE, _episode_title, draw_world
 
     ep = log.episode(k)  # PathplanError if absent
-    p = np.asarray(ep["trajectory"], dtype=float).reshape(-1, 2)
-    cs = set(ep["collision_steps"])
+    tracks, pairs = _tracks(ep)
     fig, ax = plt.subplots(figsize=FIGSIZE)
     draw_world(ax, log.world)
-    (line,) = ax.plot([], [], "-", color="tab:blue", lw=1.5, zorder=3)
-    (dots,) = ax.plot([], [], ".", color="tab:blue", ms=5, zorder=4)
-    (robot,) = ax.plot([], [], "o", color="tab:blue", ms=9, zorder=6)
-    (hits,) = ax.plot([], [], "x", color="red", ms=10, mew=2.5, zorder=7)
+    artists = []
+    for i, (name, _, _, c) in enumerate(tracks):
+        c = c or "tab:blue"
+        if "robots" in ep:
+            ax.plot(*log.world.team[i].goal, "*", color=c, ms=11, zorder=5)
+        (line,) = ax.plot([], [], "-", color=c, lw=1.5, zorder=3, label=name if "robots" in ep else None)
+        (dots,) = ax.plot([], [], ".", color=c, ms=5, zorder=4)
+        (robot,) = ax.plot([], [], "o", color=c, ms=9, zorder=6)
+        (hits,) = ax.plot([], [], "x", color="red", ms=10, mew=2.5, zorder=7)
+        artists.append((line, dots, robot, hits))
+    (bumps,) = ax.plot([], [], "x", color="black", ms=10, mew=2.5, zorder=8)
     label = ax.text(
         0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, bbox=dict(fc="white", ec="0.7", alpha=0.8)
     )
-    ax.set_title(
-        _episode_title(
-            f"Episode {k}", ep["arrived"], ep["arrival_time"], ep["collision_steps"], ep["min_clearance"], ep["R"]
-        ),
-        fontsize=10,
-    )
+    if "robots" in ep:
+        ax.set_title(_team_title(k, ep, tracks, pairs), fontsize=9)
+        ax.legend(loc="lower right", fontsize=7)
+    else:
+        ax.set_title(
+            _episode_title(
+                f"Episode {k}", ep["arrived"], ep["arrival_time"], ep["collision_steps"], ep["min_clearance"], ep["R"]
+            ),
+            fontsize=10,
+        )
     fig.tight_layout()
+    n_frames = max(len(p) for _, p, _, _ in tracks)
+
+    def at(p: np.ndarray, t: int) -> np.ndarray:
+        return p[min(t, len(p) - 1)]  # an arrived robot stays at its last position
 
     def frame(t: int):
-        q = p[: t + 1]
-        line.set_data(q[:, 0], q[:, 1])
-        dots.set_data(q[:, 0], q[:, 1])
-        robot.set_data([p[t, 0]], [p[t, 1]])
-        h = [s for s in sorted(cs) if s <= t]
-        hits.set_data(p[h, 0] if h else [], p[h, 1] if h else [])
-        label.set_text(f"t = {t}" + ("  collision" if t in cs else ""))
-        return line, dots, robot, hits, label
+        hit_now = False
+        for (_, p, cs, _), (line, dots, robot, hits) in zip(tracks, artists, strict=True):
+            q = p[: t + 1]
+            line.set_data(q[:, 0], q[:, 1])
+            dots.set_data(q[:, 0], q[:, 1])
+            robot.set_data([at(p, t)[0]], [at(p, t)[1]])
+            h = [s for s in sorted(cs) if s <= t and s < len(p)]
+            hits.set_data(p[h, 0] if h else [], p[h, 1] if h else [])
+            hit_now |= t in cs
+        xs = [at(tracks[r][1], s) for i, j, s in pairs if s <= t for r in (i, j)]
+        bumps.set_data([x[0] for x in xs], [x[1] for x in xs])
+        hit_now |= any(s == t for _, _, s in pairs)
+        label.set_text(f"t = {t}" + ("  collision" if hit_now else ""))
+        return (*(a for group in artists for a in group), bumps, label)
 
-    anim = FuncAnimation(fig, frame, frames=len(p), blit=False)
+    anim = FuncAnimation(fig, frame, frames=n_frames, blit=False)
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
