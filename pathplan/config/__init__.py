@@ -1,25 +1,21 @@
 """Configuration: YAML -> frozen, validated ``World`` and ``Experiment`` objects.
 
-``models`` defines them (fields, units, checks), ``messages`` turns pydantic's
+``models`` defines the world and the field types, ``experiment`` the
+experiment (fields, units, checks), ``messages`` turns pydantic's
 errors into messages naming file and field, ``load`` reads files and bundled
 worlds, ``overrides`` lays command-line values over an experiment. Callers
 import from here.
 """
 
+from pathplan.config.experiment import Achievement, Experiment, Learning, Objective, Policy, Reward
 from pathplan.config.load import bundled, dump, load_experiment, load_world, parse, read_yaml, resolve
 from pathplan.config.models import (
-    Achievement,
     Arena,
     CandidateSet,
     Circle,
-    Experiment,
-    Learning,
-    Objective,
     Obstacle,
-    Policy,
     Polygon,
     Rectangle,
-    Reward,
     World,
     clearance,
     obstacle_outlines,

@@ -3,8 +3,9 @@
 Each limit is far above what the paper's experiment needs and low enough that
 nothing the limits allow can exhaust memory or overflow float64 before the
 work the user asked for starts. ``docs/limits.md`` gives the reason for each
-and derives the numeric ones. The models (``config/models.py``), the reader
-(``config/load.py``) and the candidate set (``core/candidates.py``) apply them.
+and derives the numeric ones. The models (``config/models.py``,
+``config/experiment.py``), the reader (``config/load.py``) and the candidate
+set (``core/candidates.py``) apply them.
 """
 
 from __future__ import annotations

@@ -15,8 +15,9 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from pathplan.config import limits as lim
+from pathplan.config.experiment import Experiment
 from pathplan.config.messages import messages
-from pathplan.config.models import Experiment, World
+from pathplan.config.models import World
 from pathplan.errors import PathplanError
 
 _KINDS = {

@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from pathplan.config.experiment import Experiment
 from pathplan.config.load import parse
 from pathplan.config.messages import shown
-from pathplan.config.models import Experiment
 from pathplan.errors import PathplanError
 
 _SECTION = {

@@ -25,8 +25,9 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, Field
 
+from pathplan.config.experiment import Experiment
 from pathplan.config.load import load_experiment, load_world, parse, read_yaml
-from pathplan.config.models import Experiment, World, _Strict
+from pathplan.config.models import World, _Strict
 from pathplan.errors import PathplanError
 
 Values = Annotated[list[Any], Field(min_length=1)]
