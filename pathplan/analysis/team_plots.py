@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from matplotlib import patches  # noqa: E402
 
 from pathplan.analysis.drawing import draw_world  # noqa: E402
 from pathplan.config import World  # noqa: E402
+from pathplan.errors import PathplanError  # noqa: E402
 
 COLOURS = plt.get_cmap("tab10").colors
 """Robot ``i`` is drawn in ``COLOURS[i % 10]``."""
@@ -70,18 +72,27 @@ def learned_weights(log) -> np.ndarray:
 
 
 def plot_team_paths(log, out_dir: str | Path) -> list[Path]:
-    """Figs. 5-6 of a team run: the deterministic team paths at the initial and the learned weights."""
+    """Figs. 5-6 of a team run: the deterministic team paths at the initial and the learned weights
+    (per-robot weights: every robot's row, from the run's ``weights.json``; the log holds robot 0's)."""
     from pathplan.core.team import TeamScene, team_rollout
 
     e = log.experiment
     team = TeamScene.build(log.world, e)
+    learned = learned_weights(log)
+    if team.per_robot:
+        path = Path(out_dir) / "weights.json"
+        try:
+            learned = np.array(json.loads(path.read_text())["field"]["final"], dtype=float)
+        except (OSError, ValueError, KeyError) as err:
+            raise PathplanError(f"{path}: per-robot weights are drawn from it, unreadable ({err})") from None
     out = []
     for name, tag, b in (
         ("fig5_path_initial.png", "initial", np.array(e.objective.initial_weights())),
-        ("fig6_path_learned.png", "learned", learned_weights(log)),
+        ("fig6_path_learned.png", "learned", learned),
     ):
         with np.errstate(all="ignore"):
             ep = team_rollout(team, b, e.policy.temperature, e.reward)
-        title = f"{log.world.name}: deterministic, {tag} b = ({', '.join(f'{x:.3g}' for x in b)})"
+        shown = "; ".join("(" + ", ".join(f"{x:.3g}" for x in row) + ")" for row in np.atleast_2d(b))
+        title = f"{log.world.name}: deterministic, {tag} b = {shown}"
         out.append(plot_team_episode(log.world, ep, Path(out_dir) / name, title))
     return out

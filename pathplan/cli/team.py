@@ -25,19 +25,24 @@ def checked(team, e: Experiment, b: np.ndarray, uniforms):
     with np.errstate(all="ignore"):
         ep = team_rollout(team, b, e.policy.temperature, e.reward, uniforms)
     if not all(np.isfinite(r.energy).all() and np.isfinite(r.prob).all() for r in ep.robots):
-        raise PathplanError(
-            f"weights b = {render.vec(b)}: E_v = b·E overflows float64 (--weights or objective.weights)"
-        )
+        raise PathplanError(f"weights b = {vec(b)}: E_v = b·E overflows float64 (--weights or objective.weights)")
     return ep
 
 
-def weights_of(e: Experiment, learned) -> np.ndarray:
+def weights_of(e: Experiment, learned, robots: int) -> np.ndarray:
+    """The weights to plan with: the initial (3 + m,), or ``learned``, shared (3 + m,) or, with
+    per-robot weights, one row per robot (R, 3 + m)."""
     b = np.array(e.objective.initial_weights()) if learned is None else np.asarray(learned, float)
-    if b.ndim != 1 or len(b) != 3 + len(e.objective.interaction_terms()):
-        raise PathplanError(
-            f"weights {b.tolist()}: the team's objective has {3 + len(e.objective.interaction_terms())} terms"
-        )
+    K = 3 + len(e.objective.interaction_terms())
+    per_robot = e.objective.weight_field is not None and b.shape == (robots, K)
+    if b.shape != (K,) and not per_robot:
+        raise PathplanError(f"weights {b.tolist()}: the team's objective has {K} terms")
     return b
+
+
+def vec(b) -> str:
+    """Shared weights as ``(a, b, c)``; per-robot weights as their rows, ``; ``-separated."""
+    return "; ".join(render.vec(row) for row in np.atleast_2d(np.asarray(b, float)))
 
 
 def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bool, plot: Path | None, steps: bool):
@@ -45,7 +50,7 @@ def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bo
     if steps:
         raise PathplanError("--steps: the per-step table is for one robot; use --json for a team's paths")
     team = team_scene(w, e)
-    b = weights_of(e, learned)
+    b = weights_of(e, learned, team.size)
     T, s = e.policy.temperature, e.learning.seed
     uniforms = None if deterministic else np.random.default_rng(s).random(team.draws)
     ep = checked(team, e, b, uniforms)
@@ -54,7 +59,7 @@ def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bo
         from pathplan.analysis.team_plots import plot_team_episode
         from pathplan.runs.outputs import write_via_tmp
 
-        write_via_tmp(plot, lambda tmp: plot_team_episode(w, ep, tmp, title=f"{w.name}: b = {render.vec(b)}, {mode}"))
+        write_via_tmp(plot, lambda tmp: plot_team_episode(w, ep, tmp, title=f"{w.name}: b = {vec(b)}, {mode}"))
     doc = ep.summary()
     if as_json:
         doc.update(
@@ -70,7 +75,7 @@ def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bo
     terms = ", ".join(team.term_names)
     out.print(
         render.team_table(
-            f"plan: {w.name} ({team.size} robots) - {mode}", doc, [(f"weights b ({terms})", render.vec(b))], after
+            f"plan: {w.name} ({team.size} robots) - {mode}", doc, [(f"weights b ({terms})", vec(b))], after
         )
     )
 
@@ -84,9 +89,9 @@ def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as
     runner, note = runner_for(team, e)
     if note:
         out.print(f"[yellow]note:[/] {note}")
-    columns = {"initial": weights_of(e, None)}
+    columns = {"initial": weights_of(e, None, team.size)}
     if learned is not None:
-        columns["learned"] = weights_of(e, learned)
+        columns["learned"] = weights_of(e, learned, team.size)
     doc = {
         "world": w.name,
         "robots": list(team.names),
@@ -109,7 +114,7 @@ def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as
     t.add_column("metric")
     for name in columns:
         t.add_column(name, justify="right")
-    t.add_row("weights b", *(render.vec(doc[n]["weights"]) for n in columns))
+    t.add_row("weights b", *(vec(doc[n]["weights"]) for n in columns))
     keys = ["success_rate", "robot_robot_collision_rate", "robot_obstacle_collision_rate", "all_arrived_rate",
             "makespan", "sum_of_arrival_times", "min_inter_robot_distance", "max_inter_robot_distance", "R"]  # fmt: skip
     for k in keys:

@@ -356,13 +356,30 @@ FieldCells = Annotated[int, Field(ge=1, le=lim.MAX_FIELD_CELLS, strict=True)]
 
 
 class WeightField(_Strict):
-    """Position-dependent weights ``b_k(x, y)`` (Sect. 4.3): the arena cut into ``nx x ny``
-    equal cells, each with its own weight vector (``docs/model.md``, "Weight field")."""
+    """Weights that vary over cells (``docs/model.md``, "Weight field"): ``step``, position-dependent
+    weights ``b_k(x, y)`` (Sect. 4.3), the arena cut into ``nx x ny`` equal cells each with its own
+    weight vector; ``robot``, a team's per-robot weights, the cell being the robot (section 13)."""
 
-    kind: Literal["step"] = "step"
-    """``step``: the weights of the cell the robot stands in (piecewise constant)."""
-    cells: tuple[FieldCells, FieldCells]
-    """``(nx, ny)``: cells along x and along y."""
+    kind: Literal["step", "robot"] = "step"
+    """``step``: the weights of the cell the robot stands in (piecewise constant);
+    ``robot``: robot ``i`` of a team uses row ``i`` (no ``cells``: one row per robot of the world)."""
+    cells: tuple[FieldCells, FieldCells] | None = None
+    """``(nx, ny)``: cells along x and along y (``step`` only)."""
+
+    @model_validator(mode="after")
+    def _cells_for_step(self) -> WeightField:
+        if self.kind == "step" and self.cells is None:
+            raise ValueError("`cells`: a `step` field needs its cells (nx, ny)")
+        if self.kind == "robot" and self.cells is not None:
+            raise ValueError("`cells`: a `robot` field has one row per robot, no cells")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _omit_cells(self, handler):
+        data = handler(self)
+        if data.get("cells") is None:
+            data.pop("cells", None)
+        return data
 
 
 class Repulsion(_Strict):
@@ -408,8 +425,10 @@ class Objective(_Strict):
 
     @model_validator(mode="after")
     def _field_or_team(self) -> Objective:
-        if self.weight_field is not None and self.interaction is not None:
-            raise ValueError("`weight_field`: not available with `interaction` terms (give one or the other)")
+        if self.weight_field is not None and self.weight_field.kind == "step" and self.interaction is not None:
+            raise ValueError(
+                "`weight_field`: a `step` field is not available with `interaction` terms (`kind: robot` is)"
+            )
         return self
 
     @model_serializer(mode="wrap")

@@ -5,6 +5,9 @@ robot at ``r_t`` uses the weights of the cell it stands in. Cells are numbered
 ``c = ix * ny + iy`` (``ix`` along x from 0 at ``x = 0``), so a field's weights
 ``(nx * ny, 3)`` reshape to ``[ix][iy][k]``. A global run is the field of
 ``1 x 1`` cells, and every formula below reduces to the paper's.
+
+A team's per-robot weights (``kind: robot``, ``docs/model.md`` section 13) are the
+field whose cell is the robot: ``(R, 3 + m)``, row ``i`` robot ``i``'s.
 """
 
 from __future__ import annotations
@@ -53,6 +56,21 @@ def field_doc(b: np.ndarray, cells: tuple[int, int], initial) -> dict:
     }
 
 
+def robot_field_doc(b: np.ndarray, names, initial) -> dict:
+    """``weights.json``'s ``field`` entry of per-robot weights: ``robots`` (names), ``initial``
+    and ``final`` as ``[i][k]``, row ``i`` robot ``i``'s."""
+    b = np.asarray(b, dtype=float)
+    return {
+        "kind": "robot",
+        "robots": list(names),
+        "initial": np.tile(np.asarray(initial, dtype=float), (len(b), 1)).tolist(),
+        "final": b.tolist(),
+    }
+
+
 def flat(doc_field: dict, key: str = "final") -> np.ndarray:
-    """A ``field`` entry's ``[ix][iy][k]`` weights as ``(nx * ny, 3)``, cell ``ix * ny + iy``."""
+    """A ``field`` entry's weights: a ``step`` field's ``[ix][iy][k]`` as ``(nx * ny, 3)``, cell
+    ``ix * ny + iy``; a ``robot`` field's ``[i][k]`` as ``(R, 3 + m)``."""
+    if doc_field.get("kind") == "robot":
+        return np.asarray(doc_field[key], dtype=float)
     return np.asarray(doc_field[key], dtype=float).reshape(-1, 3)

@@ -19,6 +19,7 @@ from pathplan.core.candidates import candidate_set
 from pathplan.core.field import cell_of
 from pathplan.core.geometry import Geometry
 from pathplan.core.records import EpisodeBatch
+from pathplan.errors import PathplanError
 
 TERMS = ("goal", "smth", "clsn")
 """Column names of the term matrix: E_goal (Eq. 2), E_smth (Eq. 4), E_clsn (Eq. 5)."""
@@ -65,6 +66,12 @@ class Scene:
     def build(cls, world: World, experiment: Experiment) -> Scene:
         # The one place that sees both files: a batch of episodes is held in memory.
         check_batch(experiment.learning.batch, world.max_steps)
+        f, o = experiment.objective.weight_field, experiment.objective
+        if f is not None and f.kind == "robot" and world.robots is None and o.interaction is None:
+            raise PathplanError(
+                f"`objective.weight_field`: kind `robot` gives each robot of a team its own weights; {world.name} "
+                "has one robot (a team is a world with `robots:`)"
+            )
         return cls(
             geometry=Geometry.from_world(world),
             candidates=candidate_set(world.candidates.v_max, world.candidates.step),
@@ -110,9 +117,10 @@ class Scene:
 
 
 def field_cells(experiment: Experiment) -> tuple[int, int]:
-    """``objective.weight_field.cells``, or ``(1, 1)`` for the paper's global weights."""
+    """``objective.weight_field.cells``, or ``(1, 1)`` for the paper's global weights (and for a
+    team's per-robot weights, whose cells are the robots, not places)."""
     f = experiment.objective.weight_field
-    return (1, 1) if f is None else (int(f.cells[0]), int(f.cells[1]))
+    return (1, 1) if f is None or f.kind == "robot" else (int(f.cells[0]), int(f.cells[1]))
 
 
 def energy(E: np.ndarray, b: np.ndarray) -> np.ndarray:

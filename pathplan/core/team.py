@@ -58,7 +58,8 @@ class TeamScene:
 
     ``robots``: the robots' scenes (same world, candidates and constants); ``names``;
     ``radii`` (R,); ``rep``: ``(L_rr, D_rr)`` or None; ``att``: ``d_0`` or None;
-    ``combine``: ``mean`` or ``worst`` (the team reward).
+    ``combine``: ``mean`` or ``worst`` (the team reward); ``per_robot``: each robot
+    learns its own weights (``objective.weight_field: {kind: robot}``).
     """
 
     robots: tuple[Scene, ...]
@@ -67,12 +68,15 @@ class TeamScene:
     rep: tuple[float, float] | None
     att: float | None
     combine: str = "mean"
+    per_robot: bool = False
 
     @classmethod
     def build(cls, world: World, experiment: Experiment) -> TeamScene:
-        if experiment.objective.weight_field is not None:
+        wf = experiment.objective.weight_field
+        if wf is not None and wf.kind != "robot":
             raise PathplanError(
-                "`objective.weight_field`: a weight field is not available with several robots or interaction terms"
+                "`objective.weight_field`: a `step` field is not available with several robots or interaction "
+                "terms (`kind: robot` gives each robot its own weights)"
             )
         base = Scene.build(world, experiment)
         scenes = []
@@ -98,6 +102,7 @@ class TeamScene:
             rep=None if rep is None else (float(rep.L_rr), float(rep.D_rr)),
             att=None if att is None else float(att.d_0),
             combine=experiment.reward.team,
+            per_robot=wf is not None,
         )
 
     @property
@@ -125,6 +130,11 @@ class TeamScene:
     def draws(self) -> int:
         """Uniforms one episode reads: one per robot and step."""
         return self.max_steps * self.size
+
+    def start_weights(self, initial) -> np.ndarray:
+        """The weights a run starts from: ``initial`` (3 + m,), or a row of it per robot (R, 3 + m)."""
+        b = np.array(initial, dtype=float)
+        return np.tile(b, (self.size, 1)) if self.per_robot else b
 
     def new_batch(self, capacity: int) -> TeamBatch:
         return TeamBatch.empty(capacity, self.max_steps, self.n_terms, self.size)
@@ -162,6 +172,7 @@ class TeamEpisode:
     R_dist: float
     eligibility: np.ndarray
     weights: np.ndarray
+    robot_eligibility: np.ndarray | None = None  # (R, 3 + m): row i the sum over robot i's steps
 
     @property
     def steps(self) -> int:
@@ -216,17 +227,21 @@ def team_rollout(
     reward: Reward,
     uniforms: np.ndarray | None = None,
 ) -> TeamEpisode:
-    """Plan one team episode with the shared weights ``b`` (3 + m,).
+    """Plan one team episode with the shared weights ``b`` (3 + m,), or per-robot weights
+    (R, 3 + m), robot ``i`` using row ``i``.
 
     ``uniforms=None``: deterministic (every robot takes its argmin); otherwise
     ``uniforms`` (R * max_steps,), robot ``i`` at step ``t`` reading ``u[t * R + i]``.
-    The team's eligibility is the sum over robots and steps of ``e_k(t)`` (the joint
-    policy is the product of the robots' Boltzmann policies, section 13).
+    The joint policy is the product of the robots' Boltzmann policies (section 13):
+    ``robot_eligibility`` row ``i`` is the sum over robot ``i``'s steps of its ``e_k(t)``
+    (the eligibility of per-robot row ``i``), ``eligibility`` their sum over robots
+    (the eligibility of shared weights).
     """
     b = np.asarray(weights, dtype=float)
     R = team.size
-    if b.shape != (team.n_terms,):
-        raise ValueError(f"weights of shape {b.shape}, the team's terms are {team.term_names}")
+    if b.shape not in ((team.n_terms,), (R, team.n_terms)):
+        raise ValueError(f"weights of shape {b.shape}, the team's terms are {team.term_names} for {R} robots")
+    rows = np.broadcast_to(b, (R, team.n_terms))  # robot i's weights
     walks = [Walk(s) for s in team.robots]
     rec = [{k: [] for k in ("terms", "energy", "prob", "alt_v", "alt_t", "alt_e")} for _ in range(R)]
     elig = np.zeros((R, team.n_terms))
@@ -246,7 +261,7 @@ def team_rollout(
             if walk.done:
                 continue  # arrived: stays put
             E = team.terms(i, walk.r, walk.v_prev, positions)
-            e_v = energy(E, b)
+            e_v = energy(E, rows[i])
             w = boltzmann_weights(e_v, temperature)
             p = w / w.sum()
             k = argmin(e_v) if uniforms is None else sample(w, float(uniforms[t * R + i]))
@@ -307,7 +322,7 @@ def team_rollout(
                 R=Ri,
                 R_time=r_time,
                 R_dist=r_dist,
-                weights=b.copy(),
+                weights=rows[i].copy(),
             )
         )
     R_team, R_time, R_dist = combine(parts, team.combine)
@@ -324,4 +339,5 @@ def team_rollout(
         R_dist=R_dist,
         eligibility=total,
         weights=b.copy(),
+        robot_eligibility=elig,
     )

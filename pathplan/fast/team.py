@@ -69,11 +69,15 @@ class Team(NamedTuple):
 
 @njit(cache=True, nogil=True)
 def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Erep, Eatt, cr, ca):
-    """Run ``len(uniforms)`` team episodes of :func:`pathplan.learn.team.team_chunk`."""
+    """Run ``len(uniforms)`` team episodes of :func:`pathplan.learn.team.team_chunk`.
+
+    ``b``, ``grad``: ``(1, 3 + m)`` shared weights, or ``(R, 3 + m)`` per-robot weights (robot ``i``
+    plans with row ``i``, and row ``i`` learns from robot ``i``'s eligibility alone)."""
     (o_index, o_steps, o_pos, o_vel, o_coll, o_arr, o_minc, o_R, o_Rt, o_Rd, o_bb, o_ba, o_el,
      r_steps, r_pos, r_vel, r_coll, r_arr, r_minc, r_R, r_Rt, r_Rd, p_coll, o_mind) = out  # fmt: skip
     R = len(tm.nx)
-    nt = len(b)
+    nt = b.shape[1]
+    per_robot = b.shape[0] > 1
     has_rep, has_att = tm.inter[0] > 0, tm.inter[3] > 0
     K = cand.vx.shape[0]
     cvx, cvy, cix, ciy, nv = cand.vx, cand.vy, cand.ix, cand.iy, cand.nv
@@ -99,16 +103,12 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
     chosen = np.zeros(R, np.int64)
     steps = np.zeros(R, np.int64)
     el = np.zeros((R, nt))
-    tot = np.zeros(nt)
+    tot = np.zeros((1, nt))
     Rs = np.zeros((R, 3))
     for e in range(uniforms.shape[0]):
         o_index[e] = int(counters[0])
         for k in range(nt):
-            o_bb[e, k] = b[k]
-        b0, b1, b2 = b[0], b[1], b[2]
-        b3 = b[3] if nt > 3 else 0.0
-        b4 = b[nt - 1] if nt > 4 else 0.0
-        ba = b[3] if (has_att and not has_rep) else b4  # the attraction's weight: column 4, or 5 after repulsion
+            o_bb[e, k] = b[0, k]  # per-robot: robot 0's row
         for q in range(max_steps):
             o_coll[e, q] = False
         for i in range(R):
@@ -154,6 +154,11 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
             for i in range(R):
                 if not active[i]:
                     continue
+                ri = i if per_robot else 0  # robot i's weights
+                b0, b1, b2 = b[ri, 0], b[ri, 1], b[ri, 2]
+                b3 = b[ri, 3] if nt > 3 else 0.0
+                b4 = b[ri, nt - 1] if nt > 4 else 0.0
+                ba = b[ri, 3] if (has_att and not has_rep) else b4  # the attraction's weight: column 4, or 5
                 lo, nx, ny = tm.tb[i], tm.nx[i], tm.ny[i]
                 dg_tab, ec_tab, off = tm.dg, tm.ec, tm.off[i]  # robot i's table: at offset lo
                 ix, iy = ixs[i], iys[i]
@@ -261,11 +266,11 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
                 Rtd += Rs[i, 2]
             Rt, Rtt, Rtd = Rt / R, Rtt / R, Rtd / R
         for k in range(nt):
-            tot[k] = el[0, k]
+            tot[0, k] = el[0, k]
         for i in range(1, R):
             for k in range(nt):
-                tot[k] += el[i, k]
-        team_update(lp, b, grad, counters, Rt, tot)
+                tot[0, k] += el[i, k]
+        team_update(lp, b, grad, counters, Rt, el if per_robot else tot)
         # record
         n_steps = 0
         all_arrived = True
@@ -293,8 +298,8 @@ def team_kernel(tm, cand, geo, rp, lp, b, grad, counters, uniforms, out, wk, Ere
         o_mind[e] = mind
         o_R[e], o_Rt[e], o_Rd[e] = Rt, Rtt, Rtd
         for k in range(nt):
-            o_el[e, k] = tot[k]
-            o_ba[e, k] = b[k]
+            o_el[e, k] = tot[0, k]
+            o_ba[e, k] = b[0, k]
 
 
 OUT_FIELDS = (
@@ -360,10 +365,13 @@ class TeamRunner:
             float(experiment.policy.temperature), float(lp.epsilon), int(lp.batch), int(lp.baseline),
             bool(lp.clip_weights),
         )  # fmt: skip
-        b = np.ascontiguousarray(state.b, dtype=float).copy()
-        grad = np.ascontiguousarray(state.grad, dtype=float).copy()
-        if b.shape != (team.n_terms,):
-            raise PathplanError(f"fast path: weights of shape {b.shape}, the team has {team.n_terms} terms")
+        shape = np.shape(state.b)
+        if shape != (team.n_terms,) and shape != (team.size, team.n_terms):
+            raise PathplanError(
+                f"fast path: weights of shape {shape}, the team has {team.n_terms} terms and {team.size} robots"
+            )
+        b = np.array(state.b, dtype=float).reshape(-1, team.n_terms)  # (1, K) shared or (R, K) per robot
+        grad = np.array(state.grad, dtype=float).reshape(-1, team.n_terms)
         counters = np.array([state.episode, state.baseline], dtype=float)
         K = len(self.candidates.vx)
         work = Work.empty(K)
@@ -373,7 +381,7 @@ class TeamRunner:
         team_kernel(self.tm, self.candidates, self.geo, rp, learning, b, grad, counters, uniforms, outputs, work,
                     *extra)  # fmt: skip
         out.n = n
-        state.b[:] = b
-        state.grad[:] = grad
+        state.b[:] = b.reshape(shape)
+        state.grad[:] = grad.reshape(shape)
         state.episode = int(counters[0])
         state.baseline = float(counters[1])

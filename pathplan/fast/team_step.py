@@ -27,7 +27,8 @@ def dist_at_(dist, lo, nx, ny, jx, jy):
 
 @njit(cache=True, nogil=True)
 def team_update(lp, b, grad, counters, R, el):
-    """:func:`pathplan.learn.reinforce.apply_update` for one weight vector of any length."""
+    """:func:`pathplan.learn.reinforce.apply_update` for weights ``(rows, 3 + m)``: one shared row, or
+    one per robot, row ``r`` accumulating ``el[r]``."""
     episode = int(counters[0])
     baseline = counters[1]
     adv = R
@@ -35,15 +36,18 @@ def team_update(lp, b, grad, counters, R, el):
         adv = R - baseline
         rate = max(1.0 / (episode + 1), 1.0 / lp.baseline)
         baseline += rate * (R - baseline)
-    for k in range(len(b)):
-        grad[k] += adv * el[k]
+    rows, nt = b.shape
+    for r in range(rows):
+        for k in range(nt):
+            grad[r, k] += adv * el[r, k]
     episode += 1
     if episode % lp.batch == 0:
-        for k in range(len(b)):
-            b[k] += lp.epsilon * grad[k]  # Eq. (16)
-            grad[k] = 0.0
-            if lp.clip:
-                b[k] = max(b[k], 0.0)
+        for r in range(rows):
+            for k in range(nt):
+                b[r, k] += lp.epsilon * grad[r, k]  # Eq. (16)
+                grad[r, k] = 0.0
+                if lp.clip:
+                    b[r, k] = max(b[r, k], 0.0)
     counters[0] = episode
     counters[1] = baseline
 

@@ -16,6 +16,7 @@ Variants, each off by default (not in the paper):
 A weight field (``objective.weight_field``, Sect. 4.3) makes ``b`` and ``grad``
 ``(C, 3)``, one row per cell, and the eligibility of row ``c`` the sum of
 ``e_k(t)`` over the steps taken in cell ``c``; the rule is the same, row by row.
+A team's per-robot weights (``kind: robot``) are such a field, row ``i`` robot ``i``'s.
 
 Phases per episode: rollout -> reward -> eligibility -> update -> record.
 The loop runs in chunks of episodes; a chunk reads ``rng.random((n, max_steps))``
@@ -56,9 +57,14 @@ class LearnerState:
     grad: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @classmethod
-    def start(cls, experiment: Experiment) -> LearnerState:
+    def start(cls, experiment: Experiment, robots: int = 1) -> LearnerState:
+        """At the initial weights: (3,), a team's (3 + m,); a step field's (C, 3); a team of
+        ``robots`` with per-robot weights (``kind: robot``) one row per robot (R, 3 + m)."""
         b = np.array(experiment.objective.initial_weights(), dtype=float)  # (3,), a team's (3 + m,)
-        if experiment.objective.weight_field is not None:
+        wf = experiment.objective.weight_field
+        if wf is not None and wf.kind == "robot":
+            b = np.tile(b, (robots, 1))
+        elif wf is not None:
             b = start_field(b, field_cells(experiment))
         return cls(b=b, rng=np.random.default_rng(experiment.learning.seed), grad=np.zeros(b.shape))
 

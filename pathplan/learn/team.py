@@ -6,6 +6,10 @@ eligibility is the sum over robots and steps of ``e_k(t)``, and the update is th
 one-robot rule of :func:`pathplan.learn.reinforce.apply_update` with the team's
 reward. For one robot without interaction terms every number is the one-robot
 reference's (:func:`pathplan.learn.reinforce.reference_chunk`).
+
+Per-robot weights (``objective.weight_field: {kind: robot}``): ``b`` is ``(R, 3 + m)``,
+row ``i``'s eligibility the sum over robot ``i``'s steps only, the same update row by
+row with the team's reward (section 13, "Per-robot weights"); the batch records robot 0's row.
 """
 
 from __future__ import annotations
@@ -59,8 +63,8 @@ def team_chunk(
     out.n = len(uniforms)
     for i, u in enumerate(uniforms):
         out.index[i] = state.episode
-        out.b_before[i] = state.b
+        out.b_before[i] = state.b if state.b.ndim == 1 else state.b[0]  # per-robot: robot 0's row
         ep = team_rollout(team, state.b, T, experiment.reward, u)
-        apply_update(state, ep.R, ep.eligibility, experiment)
+        apply_update(state, ep.R, ep.eligibility if state.b.ndim == 1 else ep.robot_eligibility, experiment)
         record(out, i, ep, team.size)
-        out.b_after[i] = state.b
+        out.b_after[i] = state.b if state.b.ndim == 1 else state.b[0]

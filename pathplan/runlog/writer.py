@@ -79,7 +79,8 @@ class _LogFile:
         self.ch_episode = w.register_channel(TOPIC_EPISODE, "protobuf", ids["episode"])
         self.ch_path = w.register_channel(TOPIC_PATH, "protobuf", ids["scene"])
         self.ch_progress = w.register_channel(TOPIC_PROGRESS, "json", ids["progress"])
-        if experiment.objective.weight_field is not None:  # a weight-field run only
+        wf = experiment.objective.weight_field
+        if wf is not None and wf.kind == "step":  # a step weight-field run only (not per-robot weights)
             fid = w.register_schema(field_log.SCHEMA, "protobuf", field_log.file_descriptor_set())
             self.ch_field = w.register_channel(field_log.TOPIC_FIELD, "protobuf", fid)
             self.ch_field_scene = w.register_channel(field_log.TOPIC_FIELD_SCENE, "protobuf", ids["scene"])

@@ -50,11 +50,13 @@ def _terms(x: Any) -> bool:
 
 def _weights(x: Any) -> bool:
     """3 numbers (a team's 3 to 5: one per column of its objective), or a weight field's rows of 3
-    (at most MAX_FIELD_CELLS^2 of them)."""
-    from pathplan.config.limits import MAX_FIELD_CELLS
+    (at most MAX_FIELD_CELLS^2 of them), or a team's per-robot rows of 3 to 5 (at most MAX_ROBOTS)."""
+    from pathplan.config.limits import MAX_FIELD_CELLS, MAX_ROBOTS
 
     if _terms(x):
         return True
+    if isinstance(x, list) and 0 < len(x) <= MAX_ROBOTS and all(_terms(r) for r in x):
+        return len({len(r) for r in x}) == 1
     return isinstance(x, list) and 0 < len(x) <= MAX_FIELD_CELLS**2 and all(_vec3(r) for r in x)
 
 
@@ -89,10 +91,10 @@ def parse(text: str, path: Path) -> tuple[LearnerState, dict, dict]:
     if not isinstance(d, dict):
         raise PathplanError(f"{path}: expected a JSON object")
     checks = {
-        "b": (_weights, "3 finite numbers (a team's 3 to 5, or rows of 3 for a weight field)"),
+        "b": (_weights, "3 finite numbers (a team's 3 to 5, or rows of 3 for a weight field, of 3 to 5 per robot)"),
         "episode": (lambda x: _int(x, 0), "an integer >= 0"),
         "baseline": (_num, "a finite number"),
-        "grad": (_weights, "3 finite numbers (a team's 3 to 5, or rows of 3 for a weight field)"),
+        "grad": (_weights, "3 finite numbers (a team's 3 to 5, or rows of 3 for a weight field, of 3 to 5 per robot)"),
         "rng": (_rng_ok, "a PCG64 generator state"),
         "inputs": (_inputs_ok, "the sha256 and content of world.yaml and experiment.yaml"),
         "totals": (_totals_ok, "initial (3 numbers, a team's 3 to 5), wall_seconds >= 0 and collision_episodes >= 0"),

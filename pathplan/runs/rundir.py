@@ -128,11 +128,15 @@ def load_weights(run_dir: Path) -> dict:
 
 
 def field_weights(run_dir: Path, state: LearnerState, totals: dict) -> dict:
-    """A field run's ``final`` (the start cell's weights) and ``field`` entry of ``weights.json``."""
-    from pathplan.core.field import cell_of, field_doc
+    """A field run's ``final`` (the start cell's weights, or per-robot weights' robot 0's) and
+    ``field`` entry of ``weights.json``."""
+    from pathplan.core.field import cell_of, field_doc, robot_field_doc
     from pathplan.core.objective import field_cells
 
     world, exp = load_inputs(run_dir)
+    if exp.objective.weight_field.kind == "robot":
+        names = [r.name for r in world.team]
+        return {"final": state.b[0].tolist(), "field": robot_field_doc(state.b, names, totals["initial"])}
     cells = field_cells(exp)
     c0 = cell_of(*world.start, world.arena.width, world.arena.height, *cells)
     return {"final": state.b[c0].tolist(), "field": field_doc(state.b, cells, totals["initial"])}

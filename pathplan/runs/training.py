@@ -101,7 +101,7 @@ def start(world: World, experiment: Experiment, out_dir: Path | None = None, roo
         outputs.check_new_run_dir(run_dir)  # again under the lock: another process may have won
         runs.save_inputs(run_dir, world, experiment)
         # A checkpoint at episode 0, so a run killed before its first periodic one can be resumed.
-        state = LearnerState.start(experiment)
+        state = LearnerState.start(experiment, len(world.team))
         totals = {"initial": list(experiment.objective.initial_weights()), "wall_seconds": 0.0, "collision_episodes": 0}
         runs.save_checkpoint(run_dir, state, ckpt.record(run_dir), totals)
     return run_dir
@@ -112,7 +112,7 @@ def health(
 ) -> dict[str, str]:
     """Signs that a run has died silently or diverges (docs/model.md). ``before``: b at the chunk's start."""
     found = {}
-    b = state.b.reshape(-1, 3) if state.b.ndim == 2 else state.b[None]  # a weight field: every cell's
+    b = np.atleast_2d(state.b)  # a weight field: every cell's (a team's per-robot weights: every robot's)
     if initial is not None and before is not None:
         msg = diverging(np.broadcast_to(initial, b.shape), np.reshape(before, b.shape), b)
         if msg is not None:
@@ -133,9 +133,12 @@ def health(
 
 
 def reported(state: LearnerState, world: World, exp: Experiment) -> list[float]:
-    """The weights a summary shows: ``b``, or a weight field's start cell's (the per-episode record's)."""
+    """The weights a summary shows: ``b``, or a weight field's start cell's (the per-episode record's),
+    or per-robot weights' robot 0's."""
     if state.b.ndim == 1:
         return state.b.tolist()
+    if exp.objective.weight_field.kind == "robot":
+        return state.b[0].tolist()  # robot 0's, as the per-episode record
     scene = Scene.build(world, exp)
     return state.b[scene.cell(scene.start)].tolist()
 
@@ -176,9 +179,15 @@ def prepare(run_dir: Path, episodes: int | None) -> tuple[World, Experiment, Lea
             f"{run_dir}: the checkpoint is at episode {state.episode:,} but there is no log-*.mcap; "
             "a resume would leave the log without those episodes"
         )
-    if state.b.shape != LearnerState.start(exp).b.shape:
+    if state.b.shape != LearnerState.start(exp, len(world.team)).b.shape:
         wf = exp.objective.weight_field
-        want = "global weights" if wf is None else f"a weight field of {wf.cells[0]} x {wf.cells[1]} cells"
+        want = (
+            "global weights"
+            if wf is None
+            else "per-robot weights"
+            if wf.kind == "robot"
+            else f"a weight field of {wf.cells[0]} x {wf.cells[1]} cells"
+        )
         raise PathplanError(
             f"{run_dir / 'checkpoint.json'}: field 'b' holds weights of shape {list(state.b.shape)}, but the run's "
             f"experiment.yaml asks for {want}; a weight field cannot be added to or changed in a started run"
@@ -194,7 +203,7 @@ def preflight(world: World, experiment: Experiment, path_every: int, disk_dir: P
 
     scene = build_scene(world, experiment)
     runner, _ = runner_for(scene, experiment)
-    state = LearnerState.start(experiment)
+    state = LearnerState.start(experiment, len(world.team))
     est = estimate.probe(scene, experiment, state, experiment.learning.episodes, runner, path_every)
     estimate.check(est, disk_dir, force)
     return est
@@ -289,6 +298,7 @@ def train(
     logged = [state.to_dict(), 0]
     before = [state.b.copy()]  # b at the chunk's start, for the divergence check
     field_at = [state.episode if resuming else -1]  # episodes of the last /field message
+    on_map = state.b.ndim == 2 and exp.objective.weight_field.kind == "step"  # /field: a step field's cells
 
     def save(st_dict: dict, coll: int) -> None:
         tot = {
@@ -320,7 +330,7 @@ def train(
                         if on_warning is not None:
                             on_warning(msg)
                 before[0] = st.b.copy()
-                if st.b.ndim == 2 and (st.episode % FIELD_EVERY == 0 or st.episode == total):
+                if on_map and (st.episode % FIELD_EVERY == 0 or st.episode == total):
                     log.write_field(st.episode, st.b)
                     field_at[0] = st.episode
                 if st.episode - last_ckpt >= checkpoint_every:
@@ -335,7 +345,7 @@ def train(
 
             try:
                 run(scene, exp, state, total, runner=runner, on_chunk=on_chunk, should_stop=should_stop)
-                if state.b.ndim == 2 and field_at[0] != state.episode:  # a session's end: the field as it is
+                if on_map and field_at[0] != state.episode:  # a session's end: the field as it is
                     log.write_field(state.episode, state.b)
             finally:
                 # Only after the log holds them: a failed flush keeps the last checkpoint.
