@@ -1,0 +1,101 @@
+"""Per-robot weights against shared weights on a team world: before and after learning, 3 seeds.
+
+For each seed: the team's metrics at the initial weights, ``--episodes`` learning
+episodes with per-robot weights (``objective.weight_field: {kind: robot}``, the
+compiled team loop), the metrics at the learned rows (``--eval`` stochastic
+episodes, evaluation seed 1000 + seed, as ``scripts/team_results.py``) and the
+deterministic paths. The shared-weights numbers to compare with are
+docs/multi-robot.md's tables (same world, experiment, seeds and evaluation).
+Writes docs/team-perrobot.json and docs/team_<world>_perrobot_learned.png (seed 0).
+
+    python scripts/team_perrobot.py --world team_swap --episodes 1000000 --eval 2000
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pathplan.analysis.team_plots import plot_team_episode
+from pathplan.config import Experiment, load_experiment, load_world, parse
+from pathplan.core.team import TeamScene, team_rollout
+from pathplan.learn.reinforce import LearnerState, run
+from pathplan.learn.runner import runner_for
+from pathplan.learn.team_metrics import describe_team, team_episodes, team_stats
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def per_robot(exp: Experiment, seed: int, episodes: int) -> Experiment:
+    data = exp.model_dump(mode="json")
+    data["objective"]["weight_field"] = {"kind": "robot"}
+    data["learning"].update(seed=seed, episodes=episodes)
+    return parse(Experiment, data, "per-robot")
+
+
+def one(world_name: str, exp_name: str, seed: int, episodes: int, n_eval: int, figure: bool) -> dict:
+    world = load_world(ROOT / "worlds" / "teams" / f"{world_name}.yaml")
+    exp = per_robot(load_experiment(ROOT / "experiments" / f"{exp_name}.yaml"), seed, episodes)
+    team = TeamScene.build(world, exp)
+    runner, note = runner_for(team, exp)
+    assert note is None, note
+    state = LearnerState.start(exp, team.size)
+    b0 = state.b.copy()
+    before = team_stats(team_episodes(team, exp, b0, n_eval, 1000 + seed, runner))
+    t0 = time.perf_counter()
+    state = run(team, exp, state, episodes, runner=runner, chunk=1000)
+    wall = time.perf_counter() - t0
+    after = team_stats(team_episodes(team, exp, state.b, n_eval, 1000 + seed, runner))
+    det0 = team_rollout(team, b0, exp.policy.temperature, exp.reward)
+    det1 = team_rollout(team, state.b, exp.policy.temperature, exp.reward)
+    if figure:
+        rows = "; ".join(f"{n} ({', '.join(f'{x:.2f}' for x in r)})" for n, r in zip(team.names, state.b, strict=True))
+        path = ROOT / "docs" / f"team_{world_name.removeprefix('team_')}_perrobot_learned.png"
+        plot_team_episode(world, det1, path, f"{world.name}, deterministic, learned per-robot b: {rows}")
+    return {
+        "world": world_name,
+        "experiment": exp_name,
+        "seed": seed,
+        "robots": list(team.names),
+        "terms": list(team.term_names),
+        "b_initial": b0.tolist(),
+        "b_learned": state.b.tolist(),
+        "before": before,
+        "after": after,
+        "deterministic_before": describe_team(det0),
+        "deterministic_after": describe_team(det1),
+        "learn_seconds": wall,
+        "episodes": episodes,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--world", default="team_swap")
+    ap.add_argument("--experiment", default="team")
+    ap.add_argument("--episodes", type=int, default=1_000_000)
+    ap.add_argument("--eval", type=int, default=2000)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "team-perrobot.json")
+    a = ap.parse_args()
+    t0 = time.perf_counter()
+    results = []
+    for s in a.seeds:
+        results.append(one(a.world, a.experiment, s, a.episodes, a.eval, figure=s == a.seeds[0]))
+        r = results[-1]
+        print(f"seed {s}: {r['learn_seconds']:.0f} s, b = {np.round(r['b_learned'], 2).tolist()}, "
+              f"rr {r['before']['robot_robot_collision_rate']:.3f} -> {r['after']['robot_robot_collision_rate']:.3f}, "
+              f"success {r['before']['success_rate']:.3f} -> {r['after']['success_rate']:.3f}", flush=True)  # fmt: skip
+    doc = {"command": f"python scripts/team_perrobot.py --world {a.world} --experiment {a.experiment} "
+                      f"--episodes {a.episodes} --eval {a.eval}",
+           "seconds": time.perf_counter() - t0, "results": results}  # fmt: skip
+    a.out.write_text(json.dumps(doc, indent=1))
+    print(f"{a.out} ({doc['seconds']:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
