@@ -9,6 +9,8 @@ docs/multi-robot.md's tables (same world, experiment, seeds and evaluation).
 Writes docs/team-perrobot.json and docs/team_<world>_perrobot_learned.png (seed 0).
 
     python scripts/team_perrobot.py --world team_swap --episodes 1000000 --eval 2000
+    python scripts/team_perrobot.py --world team_crossing --episodes 1000000 --eval 2000 \
+        --out docs/team-perrobot-crossing.json
 """
 
 from __future__ import annotations
@@ -37,6 +39,17 @@ def per_robot(exp: Experiment, seed: int, episodes: int) -> Experiment:
     return parse(Experiment, data, "per-robot")
 
 
+def draw(world, team: TeamScene, exp: Experiment, b: np.ndarray) -> Path:
+    """The deterministic team path at learned per-robot weights ``b`` (R, K) -> docs/team_<world>_perrobot_learned.png."""
+    ep = team_rollout(team, b, exp.policy.temperature, exp.reward)
+    rows = [f"{n} ({', '.join(f'{x:.2f}' for x in r)})" for n, r in zip(team.names, b, strict=True)]
+    lines = ["; ".join(rows[i : i + 2]) for i in range(0, len(rows), 2)]
+    title = "\n".join([f"{world.name}, deterministic, learned per-robot b:", *lines])
+    path = ROOT / "docs" / f"team_{world.name.removeprefix('team_')}_perrobot_learned.png"
+    plot_team_episode(world, ep, path, title)
+    return path
+
+
 def one(world_name: str, exp_name: str, seed: int, episodes: int, n_eval: int, figure: bool) -> dict:
     world = load_world(ROOT / "worlds" / "teams" / f"{world_name}.yaml")
     exp = per_robot(load_experiment(ROOT / "experiments" / f"{exp_name}.yaml"), seed, episodes)
@@ -53,9 +66,7 @@ def one(world_name: str, exp_name: str, seed: int, episodes: int, n_eval: int, f
     det0 = team_rollout(team, b0, exp.policy.temperature, exp.reward)
     det1 = team_rollout(team, state.b, exp.policy.temperature, exp.reward)
     if figure:
-        rows = "; ".join(f"{n} ({', '.join(f'{x:.2f}' for x in r)})" for n, r in zip(team.names, state.b, strict=True))
-        path = ROOT / "docs" / f"team_{world_name.removeprefix('team_')}_perrobot_learned.png"
-        plot_team_episode(world, det1, path, f"{world.name}, deterministic, learned per-robot b: {rows}")
+        draw(world, team, exp, state.b)
     return {
         "world": world_name,
         "experiment": exp_name,
@@ -81,7 +92,14 @@ def main() -> None:
     ap.add_argument("--eval", type=int, default=2000)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "team-perrobot.json")
+    ap.add_argument("--figure-only", action="store_true", help="redraw the first seed's figure from --out")
     a = ap.parse_args()
+    if a.figure_only:
+        r = json.loads(a.out.read_text())["results"][0]
+        world = load_world(ROOT / "worlds" / "teams" / f"{r['world']}.yaml")
+        exp = per_robot(load_experiment(ROOT / "experiments" / f"{r['experiment']}.yaml"), r["seed"], r["episodes"])
+        print(draw(world, TeamScene.build(world, exp), exp, np.array(r["b_learned"])))
+        return
     t0 = time.perf_counter()
     results = []
     for s in a.seeds:
