@@ -125,8 +125,9 @@ EpisodeMessage = _build_class()
 """Generated message class of ``pathplan.Episode`` (for reading, and the reference encoder)."""
 
 
-def encode_reference(batch: EpisodeBatch, i: int) -> bytes:
-    """Row ``i`` of ``batch`` as a ``pathplan.Episode`` through the generated class."""
+def _outcome(batch: EpisodeBatch, i: int) -> tuple[EpisodeMessage, list[int]]:
+    """A ``pathplan.Episode`` holding row ``i``'s outcome (index, steps, arrival, rewards,
+    clearance, collision count), and the row's collision steps."""
     n = int(batch.steps[i])
     m = EpisodeMessage()
     m.index = int(batch.index[i])
@@ -137,6 +138,13 @@ def encode_reference(batch: EpisodeBatch, i: int) -> bytes:
     m.min_clearance = float(batch.min_clearance[i])
     cs = batch.collision_steps(i)
     m.n_collisions = len(cs)
+    return m, cs
+
+
+def encode_reference(batch: EpisodeBatch, i: int) -> bytes:
+    """Row ``i`` of ``batch`` as a ``pathplan.Episode`` through the generated class."""
+    n = int(batch.steps[i])
+    m, cs = _outcome(batch, i)
     for name in ("b_before", "b_after", "eligibility"):
         t = getattr(m, name)
         t.goal, t.smth, t.clsn = (float(v) for v in getattr(batch, name)[i])
@@ -157,15 +165,7 @@ def encode_team(batch: TeamBatch, names: list[str], terms: list[str]) -> list[by
     out = []
     for i in range(batch.n):
         n = int(batch.steps[i])
-        m = EpisodeMessage()
-        m.index = int(batch.index[i])
-        m.steps = n
-        m.arrived = bool(batch.arrived[i])
-        m.arrival_time = n if batch.arrived[i] else -1
-        m.R, m.R_time, m.R_dist = float(batch.R[i]), float(batch.R_time[i]), float(batch.R_dist[i])
-        m.min_clearance = float(batch.min_clearance[i])
-        cs = batch.collision_steps(i)
-        m.n_collisions = len(cs)
+        m, cs = _outcome(batch, i)
         for name in ("b_before", "b_after", "eligibility"):
             t = getattr(m, name)
             for term, v in zip(terms, getattr(batch, name)[i].tolist(), strict=True):
