@@ -17,17 +17,19 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from pathplan.analysis.team_plots import plot_team_episode
-from pathplan.config import Experiment, load_experiment, load_world, parse
-from pathplan.core.team import TeamScene, team_rollout
-from pathplan.learn.reinforce import LearnerState, run
-from pathplan.learn.runner import runner_for
-from pathplan.learn.team_metrics import describe_team, team_episodes, team_stats
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from team_results import learn_and_score  # noqa: E402
+
+from pathplan.analysis.team_plots import plot_team_episode  # noqa: E402
+from pathplan.config import Experiment, load_experiment, load_world, parse  # noqa: E402
+from pathplan.core.team import TeamScene, team_rollout  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,10 +41,9 @@ def per_robot(exp: Experiment, seed: int, episodes: int) -> Experiment:
     return parse(Experiment, data, "per-robot")
 
 
-def draw(world, team: TeamScene, exp: Experiment, b: np.ndarray) -> Path:
-    """The deterministic team path at learned per-robot weights ``b`` (R, K) -> docs/team_<world>_perrobot_learned.png."""
-    ep = team_rollout(team, b, exp.policy.temperature, exp.reward)
-    rows = [f"{n} ({', '.join(f'{x:.2f}' for x in r)})" for n, r in zip(team.names, b, strict=True)]
+def draw(world, ep, b: np.ndarray) -> Path:
+    """The deterministic team episode ``ep`` at learned per-robot weights ``b`` (R, K) -> docs/team_<world>_perrobot_learned.png."""
+    rows = [f"{r.name} ({', '.join(f'{x:.2f}' for x in row)})" for r, row in zip(world.team, b, strict=True)]
     lines = ["; ".join(rows[i : i + 2]) for i in range(0, len(rows), 2)]
     title = "\n".join([f"{world.name}, deterministic, learned per-robot b:", *lines])
     path = ROOT / "docs" / f"team_{world.name.removeprefix('team_')}_perrobot_learned.png"
@@ -53,35 +54,10 @@ def draw(world, team: TeamScene, exp: Experiment, b: np.ndarray) -> Path:
 def one(world_name: str, exp_name: str, seed: int, episodes: int, n_eval: int, figure: bool) -> dict:
     world = load_world(ROOT / "worlds" / "teams" / f"{world_name}.yaml")
     exp = per_robot(load_experiment(ROOT / "experiments" / f"{exp_name}.yaml"), seed, episodes)
-    team = TeamScene.build(world, exp)
-    runner, note = runner_for(team, exp)
-    assert note is None, note
-    state = LearnerState.start(exp, team.size)
-    b0 = state.b.copy()
-    before = team_stats(team_episodes(team, exp, b0, n_eval, 1000 + seed, runner))
-    t0 = time.perf_counter()
-    state = run(team, exp, state, episodes, runner=runner, chunk=1000)
-    wall = time.perf_counter() - t0
-    after = team_stats(team_episodes(team, exp, state.b, n_eval, 1000 + seed, runner))
-    det0 = team_rollout(team, b0, exp.policy.temperature, exp.reward)
-    det1 = team_rollout(team, state.b, exp.policy.temperature, exp.reward)
+    rec, (_, b), (_, det1) = learn_and_score(world, exp, n_eval)
     if figure:
-        draw(world, team, exp, state.b)
-    return {
-        "world": world_name,
-        "experiment": exp_name,
-        "seed": seed,
-        "robots": list(team.names),
-        "terms": list(team.term_names),
-        "b_initial": b0.tolist(),
-        "b_learned": state.b.tolist(),
-        "before": before,
-        "after": after,
-        "deterministic_before": describe_team(det0),
-        "deterministic_after": describe_team(det1),
-        "learn_seconds": wall,
-        "episodes": episodes,
-    }
+        draw(world, det1, b)
+    return {"world": world_name, "experiment": exp_name, "seed": seed, "robots": [r.name for r in world.team], **rec}
 
 
 def main() -> None:
@@ -98,7 +74,8 @@ def main() -> None:
         r = json.loads(a.out.read_text())["results"][0]
         world = load_world(ROOT / "worlds" / "teams" / f"{r['world']}.yaml")
         exp = per_robot(load_experiment(ROOT / "experiments" / f"{r['experiment']}.yaml"), r["seed"], r["episodes"])
-        print(draw(world, TeamScene.build(world, exp), exp, np.array(r["b_learned"])))
+        b = np.array(r["b_learned"])
+        print(draw(world, team_rollout(TeamScene.build(world, exp), b, exp.policy.temperature, exp.reward), b))
         return
     t0 = time.perf_counter()
     results = []

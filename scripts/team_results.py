@@ -111,37 +111,27 @@ class Trace:
             )
 
 
-def one(
-    world_name: str, exp_name: str, terms: str, seed: int, episodes: int, n_eval: int, figures: str | None, window: int
-) -> dict:
-    """One (case, seed) run; ``figures``: None, or the suffix of the figures' names ('' for the paper's set)."""
-    exp = experiment_for(exp_name, terms)
-    world = load_world(ROOT / "worlds" / "teams" / f"{world_name}.yaml")
-    exp = exp.model_copy(update={"learning": exp.learning.model_copy(update={"seed": seed, "episodes": episodes})})
+def learn_and_score(world, exp: Experiment, n_eval: int, on_chunk=None):
+    """Learn ``exp`` (its seed and episodes) on the team ``world`` with the compiled team loop.
+
+    Returns the record's common fields (terms, weights before and after, the team's metrics
+    over ``n_eval`` stochastic episodes with evaluation seed 1000 + seed before and after
+    learning, the deterministic paths described, the learning time), ``(b0, b)`` and the
+    deterministic episodes ``(det0, det1)`` at them."""
+    seed, episodes = exp.learning.seed, exp.learning.episodes
     team = TeamScene.build(world, exp)
     runner, note = runner_for(team, exp)
     assert note is None, note
-    state = LearnerState.start(exp)
+    state = LearnerState.start(exp, team.size)
     b0 = state.b.copy()
     before = team_stats(team_episodes(team, exp, b0, n_eval, 1000 + seed, runner))
-    trace = Trace(window)
     t0 = time.perf_counter()
-    state = run(team, exp, state, episodes, runner=runner, chunk=1000, on_chunk=trace)
+    state = run(team, exp, state, episodes, runner=runner, chunk=1000, on_chunk=on_chunk)
     wall = time.perf_counter() - t0
     after = team_stats(team_episodes(team, exp, state.b, n_eval, 1000 + seed, runner))
     det0 = team_rollout(team, b0, exp.policy.temperature, exp.reward)
     det1 = team_rollout(team, state.b, exp.policy.temperature, exp.reward)
-    if figures is not None:
-        short = world_name.removeprefix("team_") + (f"_{figures}" if figures else "")
-        for tag, ep, b in (("initial", det0, b0), ("learned", det1, state.b)):
-            if figures and tag == "initial":
-                continue  # the same as the paper's set's
-            title = f"{world.name}, {exp_name}, deterministic, {tag} b = ({', '.join(f'{x:.2f}' for x in b)})"
-            plot_team_episode(world, ep, ROOT / "docs" / f"team_{short}_{tag}.png", title)
-    return {
-        "case": terms,
-        "world": world_name,
-        "seed": seed,
+    rec = {
         "terms": list(team.term_names),
         "b_initial": b0.tolist(),
         "b_learned": state.b.tolist(),
@@ -151,8 +141,27 @@ def one(
         "deterministic_after": describe_team(det1),
         "learn_seconds": wall,
         "episodes": episodes,
-        "trace": trace.rows,
     }
+    return rec, (b0, state.b), (det0, det1)
+
+
+def one(
+    world_name: str, exp_name: str, terms: str, seed: int, episodes: int, n_eval: int, figures: str | None, window: int
+) -> dict:
+    """One (case, seed) run; ``figures``: None, or the suffix of the figures' names ('' for the paper's set)."""
+    exp = experiment_for(exp_name, terms)
+    world = load_world(ROOT / "worlds" / "teams" / f"{world_name}.yaml")
+    exp = exp.model_copy(update={"learning": exp.learning.model_copy(update={"seed": seed, "episodes": episodes})})
+    trace = Trace(window)
+    rec, (b0, b), (det0, det1) = learn_and_score(world, exp, n_eval, on_chunk=trace)
+    if figures is not None:
+        short = world_name.removeprefix("team_") + (f"_{figures}" if figures else "")
+        for tag, ep, bt in (("initial", det0, b0), ("learned", det1, b)):
+            if figures and tag == "initial":
+                continue  # the same as the paper's set's
+            title = f"{world.name}, {exp_name}, deterministic, {tag} b = ({', '.join(f'{x:.2f}' for x in bt)})"
+            plot_team_episode(world, ep, ROOT / "docs" / f"team_{short}_{tag}.png", title)
+    return {"case": terms, "world": world_name, "seed": seed, **rec, "trace": trace.rows}
 
 
 def cell(values: list) -> str:
