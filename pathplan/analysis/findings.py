@@ -243,26 +243,25 @@ def crit4(arrival_before: int | None, arrival_after: int | None, collisions_afte
 
 
 # ------------------------------------------------------------------- Fig. 3's shape
+def _window_near(c: dict, window: str, target: float, tol: float, numbers: str) -> dict:
+    """``c[window]``'s mean R within ``target`` ± ``tol``; the number reported as ``numbers``."""
+    m = c[window]["R"]
+    d = m - target
+    return _verdict(
+        [(abs(d) <= tol, f"{window}-window R {m:.3f} is {d:+.3f} from {target}")],
+        f"{window}-window R {m:.3f} within {target} ± {tol}",
+        **{numbers: m},
+    )
+
+
 def crit_first(c: dict, t: Targets = TARGETS) -> dict:
     """Curve (a): the first window of learning averages 4.35 (Fig. 3's start), within ``t.first_tol``."""
-    m = c["first"]["R"]
-    d = m - t.R_before
-    return _verdict(
-        [(abs(d) <= t.first_tol, f"first-window R {m:.3f} is {d:+.3f} from {t.R_before}")],
-        f"first-window R {m:.3f} within {t.R_before} ± {t.first_tol}",
-        R_first=m,
-    )
+    return _window_near(c, "first", t.R_before, t.first_tol, "R_first")
 
 
 def crit_last(c: dict, t: Targets = TARGETS) -> dict:
     """Curve (b): the last window averages 8.17 (Fig. 3's end), within ``t.last_tol``."""
-    m = c["last"]["R"]
-    d = m - t.R_after
-    return _verdict(
-        [(abs(d) <= t.last_tol, f"last-window R {m:.3f} is {d:+.3f} from {t.R_after}")],
-        f"last-window R {m:.3f} within {t.R_after} ± {t.last_tol}",
-        R_last=m,
-    )
+    return _window_near(c, "last", t.R_after, t.last_tol, "R_last")
 
 
 def crit_rise(c: dict, t: Targets = TARGETS) -> dict:
