@@ -134,6 +134,64 @@ class Walk:
         return episode_reward(self.arrival, self.clearance, reward)
 
 
+class Steps:
+    """What an episode records at each step besides the walk itself: the chosen candidate's
+    terms, ``E_v`` and ``pi``, and the best other candidate's velocity, terms and ``E_v``.
+    :func:`rollout` and the team rollout (:mod:`pathplan.core.team`) both keep one."""
+
+    def __init__(self, candidates: np.ndarray) -> None:
+        self.candidates = candidates
+        self.terms: list[np.ndarray] = []
+        self.energy: list[float] = []
+        self.prob: list[float] = []
+        self.alt_v: list[np.ndarray] = []
+        self.alt_t: list[np.ndarray] = []
+        self.alt_e: list[float] = []
+
+    def choose(self, E: np.ndarray, b: np.ndarray, temperature: float, u: float | None) -> tuple[int, np.ndarray]:
+        """The candidate taken at term matrix ``E`` (K, n) with weights ``b``: the argmin
+        (``u is None``) or a Boltzmann draw with uniform ``u`` (Eq. 1, 7); and its
+        eligibility ``e_k(t)`` (Eq. 14), both recorded."""
+        e_v = energy(E, b)  # Eq. (1)
+        w = boltzmann_weights(e_v, temperature)  # Eq. (7), unnormalised
+        p = w / w.sum()
+        i = argmin(e_v) if u is None else sample(w, u)
+        e = eligibility(E, p, i, temperature)  # Eq. (14)
+        others = e_v.copy()
+        others[i] = np.inf
+        j = argmin(others)
+        self.terms.append(E[i])
+        self.energy.append(e_v[i])
+        self.prob.append(p[i])
+        self.alt_v.append(self.candidates[j])
+        self.alt_t.append(E[j])
+        self.alt_e.append(e_v[j])
+        return i, e
+
+    def episode(self, walk: Walk, n_terms: int, **outcome) -> Episode:
+        """The :class:`Episode` of ``walk`` with these steps; ``outcome``: its remaining fields
+        (eligibility, cells, cell_eligibility, min_clearance, R, R_time, R_dist, weights)."""
+
+        def arr(x: list, shape: tuple[int, ...]) -> np.ndarray:
+            return np.array(x, dtype=float).reshape(shape)
+
+        n = walk.t
+        return Episode(
+            positions=arr(walk.positions, (n + 1, 2)),
+            velocities=arr(walk.velocities, (n, 2)),
+            terms=arr(self.terms, (n, n_terms)),
+            energy=arr(self.energy, (n,)),
+            prob=arr(self.prob, (n,)),
+            alt_velocity=arr(self.alt_v, (n, 2)),
+            alt_terms=arr(self.alt_t, (n, n_terms)),
+            alt_energy=arr(self.alt_e, (n,)),
+            collision_steps=tuple(walk.collisions),
+            arrived=walk.arrival is not None,
+            arrival_time=walk.arrival,
+            **outcome,
+        )
+
+
 def rollout(
     scene: Scene,
     weights: np.ndarray,
@@ -152,52 +210,25 @@ def rollout(
     if len(bf) != scene.n_cells and len(bf) != 1:
         raise ValueError(f"weights for {len(bf)} cells, the scene's field has {scene.n_cells}")
     walk = Walk(scene)
-    terms, ener, prob, cells = [], [], [], []
-    alt_v, alt_t, alt_e = [], [], []
+    steps = Steps(scene.candidates)
+    cells = []
     elig = np.zeros(3)
     cell_elig = np.zeros(bf.shape)
     while not walk.done:
         c = scene.cell(walk.r) if len(bf) > 1 else 0
-        E = walk.terms()  # (K, 3)
-        e_v = energy(E, bf[c])  # Eq. (1) with b(r_t)
-        w = boltzmann_weights(e_v, temperature)  # Eq. (7), unnormalised
-        p = w / w.sum()
-        i = argmin(e_v) if uniforms is None else sample(w, float(uniforms[walk.t]))
-        e = eligibility(E, p, i, temperature)  # Eq. (14)
+        u = None if uniforms is None else float(uniforms[walk.t])
+        i, e = steps.choose(walk.terms(), bf[c], temperature, u)  # with b(r_t)
         elig += e
         cell_elig[c] += e  # nonzero only in the cells visited
         cells.append(c)
-        others = e_v.copy()
-        others[i] = np.inf
-        j = argmin(others)
-        terms.append(E[i])
-        ener.append(e_v[i])
-        prob.append(p[i])
-        alt_v.append(scene.candidates[j])
-        alt_t.append(E[j])
-        alt_e.append(e_v[j])
         walk.step(i)
     R, r_time, r_dist = walk.reward(reward)
-
-    def arr(x: list, shape: tuple[int, ...]) -> np.ndarray:
-        return np.array(x, dtype=float).reshape(shape)
-
-    n = walk.t
-    return Episode(
-        positions=arr(walk.positions, (n + 1, 2)),
-        velocities=arr(walk.velocities, (n, 2)),
-        terms=arr(terms, (n, 3)),
-        energy=arr(ener, (n,)),
-        prob=arr(prob, (n,)),
-        alt_velocity=arr(alt_v, (n, 2)),
-        alt_terms=arr(alt_t, (n, 3)),
-        alt_energy=arr(alt_e, (n,)),
+    return steps.episode(
+        walk,
+        3,
         eligibility=elig,
         cells=np.array(cells, dtype=np.int64),
         cell_eligibility=cell_elig,
-        collision_steps=tuple(walk.collisions),
-        arrived=walk.arrival is not None,
-        arrival_time=walk.arrival,
         min_clearance=walk.clearance,
         R=R,
         R_time=r_time,

@@ -21,10 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from pathplan.config import Experiment, Reward, World
-from pathplan.core.episode import Episode, Walk
+from pathplan.core.episode import Episode, Steps, Walk
 from pathplan.core.interaction import attraction_term, closest_approach, repulsion_term
-from pathplan.core.objective import TERMS, Scene, energy
-from pathplan.core.policy import argmin, boltzmann_weights, eligibility, sample
+from pathplan.core.objective import TERMS, Scene
 from pathplan.core.records import TeamBatch, pairs
 from pathplan.core.reward import episode_reward
 from pathplan.errors import PathplanError
@@ -130,11 +129,6 @@ class TeamScene:
     def draws(self) -> int:
         """Uniforms one episode reads: one per robot and step."""
         return self.max_steps * self.size
-
-    def start_weights(self, initial) -> np.ndarray:
-        """The weights a run starts from: ``initial`` (3 + m,), or a row of it per robot (R, 3 + m)."""
-        b = np.array(initial, dtype=float)
-        return np.tile(b, (self.size, 1)) if self.per_robot else b
 
     def new_batch(self, capacity: int) -> TeamBatch:
         return TeamBatch.empty(capacity, self.max_steps, self.n_terms, self.size)
@@ -243,7 +237,7 @@ def team_rollout(
         raise ValueError(f"weights of shape {b.shape}, the team's terms are {team.term_names} for {R} robots")
     rows = np.broadcast_to(b, (R, team.n_terms))  # robot i's weights
     walks = [Walk(s) for s in team.robots]
-    rec = [{k: [] for k in ("terms", "energy", "prob", "alt_v", "alt_t", "alt_e")} for _ in range(R)]
+    steps = [Steps(team.candidates) for _ in range(R)]
     elig = np.zeros((R, team.n_terms))
     radii = team.radii
     robot_clear = np.full(R, np.inf)  # smallest gap to another robot's disc, clamped at 0
@@ -261,21 +255,9 @@ def team_rollout(
             if walk.done:
                 continue  # arrived: stays put
             E = team.terms(i, walk.r, walk.v_prev, positions)
-            e_v = energy(E, rows[i])
-            w = boltzmann_weights(e_v, temperature)
-            p = w / w.sum()
-            k = argmin(e_v) if uniforms is None else sample(w, float(uniforms[t * R + i]))
-            elig[i] += eligibility(E, p, k, temperature)  # Eq. (14) of robot i's own policy
-            others = e_v.copy()
-            others[k] = np.inf
-            j = argmin(others)
-            r = rec[i]
-            r["terms"].append(E[k])
-            r["energy"].append(e_v[k])
-            r["prob"].append(p[k])
-            r["alt_v"].append(team.candidates[j])
-            r["alt_t"].append(E[j])
-            r["alt_e"].append(e_v[j])
+            u = None if uniforms is None else float(uniforms[t * R + i])
+            k, e = steps[i].choose(E, rows[i], temperature, u)
+            elig[i] += e  # Eq. (14) of robot i's own policy
             chosen[i] = k
         for i, k in chosen.items():
             walks[i].step(k)  # simultaneously: all chose against positions
@@ -296,28 +278,13 @@ def team_rollout(
         clear = min(walk.clearance, float(robot_clear[i]))
         Ri, r_time, r_dist = episode_reward(walk.arrival, clear, reward)  # R_dist: obstacles, walls, robots
         parts.append((Ri, r_time, r_dist))
-        n = walk.t
-        r = rec[i]
-
-        def arr(x: list, shape: tuple[int, ...]) -> np.ndarray:
-            return np.array(x, dtype=float).reshape(shape)
-
         episodes.append(
-            Episode(
-                positions=arr(walk.positions, (n + 1, 2)),
-                velocities=arr(walk.velocities, (n, 2)),
-                terms=arr(r["terms"], (n, n_terms)),
-                energy=arr(r["energy"], (n,)),
-                prob=arr(r["prob"], (n,)),
-                alt_velocity=arr(r["alt_v"], (n, 2)),
-                alt_terms=arr(r["alt_t"], (n, n_terms)),
-                alt_energy=arr(r["alt_e"], (n,)),
+            steps[i].episode(
+                walk,
+                n_terms,
                 eligibility=elig[i].copy(),
-                cells=np.zeros(n, dtype=np.int64),
+                cells=np.zeros(walk.t, dtype=np.int64),
                 cell_eligibility=elig[i][None].copy(),
-                collision_steps=tuple(walk.collisions),
-                arrived=walk.arrival is not None,
-                arrival_time=walk.arrival,
                 min_clearance=clear,
                 R=Ri,
                 R_time=r_time,
