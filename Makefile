@@ -24,8 +24,8 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check pathplan tests benchmarks scripts
-	$(BIN)/ruff format --check pathplan tests benchmarks scripts
+	$(BIN)/ruff check pathplan_cli tests benchmarks scripts
+	$(BIN)/ruff format --check pathplan_cli tests benchmarks scripts
 	$(BIN)/lint-imports --no-cache
 
 bench: $(STAMP)

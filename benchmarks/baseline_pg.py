@@ -49,10 +49,10 @@ def softmax(z: np.ndarray) -> np.ndarray:
 
 
 def paper(world: str, episodes: int, seed: int) -> np.ndarray:
-    from pathplan import config
-    from pathplan.core.objective import Scene
-    from pathplan.learn.reinforce import LearnerState, run
-    from pathplan.learn.runner import runner_for
+    from pathplan_cli import config
+    from pathplan_cli.core.objective import Scene
+    from pathplan_cli.learn.reinforce import LearnerState, run
+    from pathplan_cli.learn.runner import runner_for
 
     w = config.load_world(world)
     e = config.with_overrides(config.load_experiment("paper"), episodes=episodes, seed=seed)
@@ -64,7 +64,7 @@ def paper(world: str, episodes: int, seed: int) -> np.ndarray:
 
 
 def linear(world: str, episodes: int, seed: int) -> np.ndarray:
-    from pathplan.env import PlanEnv
+    from pathplan_cli.env import PlanEnv
 
     env = PlanEnv(world)
     T = env.experiment.policy.temperature
@@ -88,7 +88,7 @@ def linear(world: str, episodes: int, seed: int) -> np.ndarray:
 
 
 def mlp(world: str, episodes: int, seed: int, hidden: int = 64) -> np.ndarray:
-    from pathplan.env import PlanEnv
+    from pathplan_cli.env import PlanEnv
 
     env = PlanEnv(world)
     lo, hi = env.observation_space.low.astype(float), env.observation_space.high.astype(float)
@@ -129,7 +129,7 @@ def ppo(world: str, episodes: int, seed: int) -> np.ndarray | None:
         return None
     import gymnasium
 
-    from pathplan.env import PlanEnv
+    from pathplan_cli.env import PlanEnv
 
     R: list[float] = []
 

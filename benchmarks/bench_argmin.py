@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pathplan import config, fast
-from pathplan.core.objective import Scene
-from pathplan.learn import evaluate
+from pathplan_cli import config, fast
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.learn import evaluate
 
 ROOT = Path(__file__).resolve().parent.parent
 

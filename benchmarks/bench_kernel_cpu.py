@@ -7,14 +7,14 @@ time) on this thread's CPU time, and prints the least, as ns per candidate
 per step (CPU time / (steps * K)).
 
 The default driver alternates such processes between the packages named by
-``--package`` (``pathplan``: ``pathplan.fast``; ``pathplan_cli``: the
-pre-split ``pathplan_cli.kernels``, found on ``--old-path``), ``--processes``
+``--package`` (``pathplan_cli``: this tree; ``pathplan``: a tree from before the
+package was renamed, found on ``--old-path``), ``--processes``
 of each, and reports each package's median and min over its processes: the
 machine is shared, so only alternating processes compare fairly. Example::
 
-    git archive 10c39c6 | tar -x -C /tmp/fast2-old
-    .venv/bin/python benchmarks/bench_kernel_cpu.py --package pathplan_cli --package pathplan \\
-        --old-path /tmp/fast2-old --processes 7
+    mkdir /tmp/old && git archive cf4c567 | tar -x -C /tmp/old
+    .venv/bin/python benchmarks/bench_kernel_cpu.py --package pathplan --package pathplan_cli \\
+        --old-path /tmp/old --processes 7
 """
 
 from __future__ import annotations
@@ -33,26 +33,18 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def _modules(package: str) -> dict:
-    """The few names the benchmark needs, from the new or the old package layout."""
-    if package == "pathplan":
-        names = {
-            "config": "pathplan.config",
-            "objective": "pathplan.core.objective",
-            "records": "pathplan.core.records",
-            "learn": "pathplan.learn.reinforce",
-            "fast": "pathplan.fast",
-        }
-    elif package == "pathplan_cli":
-        names = {
-            "config": "pathplan_cli.config",
-            "objective": "pathplan_cli.objective",
-            "records": "pathplan_cli.records",
-            "learn": "pathplan_cli.learn",
-            "fast": "pathplan_cli.kernels",
-        }
-    else:
-        raise SystemExit(f"unknown package {package!r} (pathplan or pathplan_cli)")
-    return {k: importlib.import_module(v) for k, v in names.items()}
+    """The few names the benchmark needs, from this tree (``pathplan_cli``) or a tree before the
+    package was renamed (``pathplan``, the same layout)."""
+    if package not in ("pathplan_cli", "pathplan"):
+        raise SystemExit(f"unknown package {package!r} (pathplan_cli or pathplan)")
+    names = {
+        "config": "config",
+        "objective": "core.objective",
+        "records": "core.records",
+        "learn": "learn.reinforce",
+        "fast": "fast",
+    }
+    return {k: importlib.import_module(f"{package}.{v}") for k, v in names.items()}
 
 
 def once(package: str, world: str, experiment: str, episodes: int, repeats: int) -> dict:
@@ -85,7 +77,7 @@ def drive(args: argparse.Namespace) -> None:
     for i in range(args.processes):
         for p in args.package:
             env = dict(os.environ)
-            if p == "pathplan_cli":
+            if p == "pathplan":
                 env["PYTHONPATH"] = os.pathsep.join(filter(None, [args.old_path, env.get("PYTHONPATH")]))
             cmd = [sys.executable, __file__, "--once", "--package", p, "--world", args.world]
             cmd += ["--experiment", args.experiment, "--episodes", str(args.episodes), "--repeats", str(args.repeats)]
@@ -102,8 +94,12 @@ def drive(args: argparse.Namespace) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--package", action="append", help="pathplan (new) or pathplan_cli (old); repeatable")
-    ap.add_argument("--old-path", default="/tmp/fast2-old", help="folder holding the old pathplan_cli package")
+    ap.add_argument(
+        "--package",
+        action="append",
+        help="pathplan_cli (this tree) or pathplan (an old tree on --old-path); repeatable",
+    )
+    ap.add_argument("--old-path", default="/tmp/old", help="folder holding the old pathplan package")
     ap.add_argument("--world", default=str(ROOT / "worlds" / "fig1.yaml"))
     ap.add_argument("--experiment", default=str(ROOT / "experiments" / "paper.yaml"))
     ap.add_argument("--episodes", type=int, default=5000, help="episodes per repeat (default 5000)")
@@ -111,7 +107,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--processes", type=int, default=5, help="processes per package, alternating (default 5)")
     ap.add_argument("--once", action="store_true", help="time one process and print its JSON")
     args = ap.parse_args(argv)
-    args.package = args.package or ["pathplan"]
+    args.package = args.package or ["pathplan_cli"]
     if args.once:
         print(json.dumps(once(args.package[0], args.world, args.experiment, args.episodes, args.repeats)))
     else:

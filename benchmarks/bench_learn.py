@@ -1,6 +1,6 @@
 """Benchmark the compiled learning loop: ``python benchmarks/bench_learn.py --world fig1``.
 
-Prints one table of :func:`pathplan.runs.bench.bench_learn`'s numbers. The
+Prints one table of :func:`pathplan_cli.runs.bench.bench_learn`'s numbers. The
 target is <= 4 ns per candidate per step and 10^6 episodes of
 ``worlds/fig1.yaml`` in <= 60 s.
 """
@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import argparse
 
-from pathplan.config import load_experiment, load_world
-from pathplan.runs.bench import bench_learn
+from pathplan_cli.config import load_experiment, load_world
+from pathplan_cli.runs.bench import bench_learn
 
 ROWS = [
     ("world", "world", "{}"),

@@ -11,11 +11,11 @@ from __future__ import annotations
 import resource
 import time
 
-from pathplan.config import Experiment, load_world
-from pathplan.core.objective import Scene
-from pathplan.fast import make_runner
-from pathplan.learn.reinforce import LearnerState, run
-from pathplan.runlog.live import RATE_HZ, LiveServer
+from pathplan_cli.config import Experiment, load_world
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.fast import make_runner
+from pathplan_cli.learn.reinforce import LearnerState, run
+from pathplan_cli.runlog.live import RATE_HZ, LiveServer
 
 
 def cpu() -> float:

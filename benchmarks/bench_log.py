@@ -1,6 +1,6 @@
 """Cost of the MCAP run log per episode (target: <= 15 us/episode at 10^6 episodes, flat memory).
 
-Feeds :class:`pathplan.runlog.RunLog` with synthetic ``EpisodeBatch`` chunks of
+Feeds :class:`pathplan_cli.runlog.RunLog` with synthetic ``EpisodeBatch`` chunks of
 realistic size (17-20 steps of integer lattice moves in a 200 x 200 world,
 ``max_steps`` 100, slowly drifting weights, ~2 % timeouts, a few collisions),
 1000 episodes per chunk as ``learn.run`` delivers them, and reports:
@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pathplan.config import load_experiment, load_world
-from pathplan.core.records import EpisodeBatch
-from pathplan.runlog import RunLog, decode, log_files, read_log
+from pathplan_cli.config import load_experiment, load_world
+from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.runlog import RunLog, decode, log_files, read_log
 
 
 def synthetic_chunk(n: int, max_steps: int, rng: np.random.Generator) -> EpisodeBatch:

@@ -6,7 +6,7 @@ far side (antipodal, turned by half the robots' spacing so that no goal lies on 
 start), candidates with v_max = 15 (K = 709, as fig1's), max_steps 60. R >= 2 run
 ``experiments/team.yaml`` (with the repulsion term); R = 1 runs it without
 interaction terms, so that it does the one-robot kernel's work, and is compared
-with the one-robot kernel (``pathplan.fast.make_runner``) on the same robot
+with the one-robot kernel (``pathplan_cli.fast.make_runner``) on the same robot
 written in the classic format, from the package found on ``--base`` (e.g. the
 commit this branch started from, ``git archive 73b4e57 | tar -x -C /tmp/base``)
 or this one.
@@ -66,8 +66,8 @@ def classic_doc() -> dict:
 def once(mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
     import numpy as np
 
-    from pathplan.config import Experiment, load_world, parse
-    from pathplan.learn.reinforce import LearnerState
+    from pathplan_cli.config import Experiment, load_world, parse
+    from pathplan_cli.learn.reinforce import LearnerState
 
     data = yaml.safe_load((ROOT / "experiments" / "team.yaml").read_text())
     if mode != "team" or R == 1:  # one robot: no interaction terms (the one-robot kernel's work),
@@ -78,16 +78,16 @@ def once(mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
     path.write_text(yaml.safe_dump(classic_doc() if mode == "classic" else world_doc(R)))
     world = load_world(path)
     if mode == "classic":
-        from pathplan.core.objective import Scene
-        from pathplan.fast import make_runner
+        from pathplan_cli.core.objective import Scene
+        from pathplan_cli.fast import make_runner
 
         scene = Scene.build(world, exp)
         runner = make_runner(scene)
         K = len(scene.candidates)
         steps_of = lambda batch: int(batch.steps[: batch.n].sum())  # noqa: E731
     else:
-        from pathplan.core.team import TeamScene
-        from pathplan.fast import TeamRunner
+        from pathplan_cli.core.team import TeamScene
+        from pathplan_cli.fast import TeamRunner
 
         scene = TeamScene.build(world, exp)
         runner = TeamRunner(scene)
@@ -95,7 +95,7 @@ def once(mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
         steps_of = lambda batch: int(batch.robot_steps[: batch.n].sum())  # noqa: E731
     buf = scene.new_batch(episodes) if hasattr(scene, "new_batch") else None
     if buf is None:
-        from pathplan.core.records import EpisodeBatch
+        from pathplan_cli.core.records import EpisodeBatch
 
         buf = EpisodeBatch.empty(episodes, scene.max_steps)
     draws = getattr(scene, "draws", scene.max_steps)

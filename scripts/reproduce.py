@@ -20,12 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pathplan import config
-from pathplan.analysis import plots, report
-from pathplan.analysis.findings import PAPER
-from pathplan.errors import PathplanError
-from pathplan.runlog import read_log
-from pathplan.runs import reproduce
+from pathplan_cli import config
+from pathplan_cli.analysis import plots, report
+from pathplan_cli.analysis.findings import PAPER
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.runlog import read_log
+from pathplan_cli.runs import reproduce
 
 
 def machine() -> str:

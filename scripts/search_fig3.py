@@ -42,13 +42,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from world_family import family, perturb, sample_room  # noqa: E402
 
-from pathplan import fast  # noqa: E402
-from pathplan.analysis import findings as fd  # noqa: E402
-from pathplan.analysis.stats import expected_update  # noqa: E402
-from pathplan.config import World, load_experiment, parse  # noqa: E402
-from pathplan.core.objective import Scene  # noqa: E402
-from pathplan.learn import evaluate  # noqa: E402
-from pathplan.learn import reinforce as learn  # noqa: E402
+from pathplan_cli import fast  # noqa: E402
+from pathplan_cli.analysis import findings as fd  # noqa: E402
+from pathplan_cli.analysis.stats import expected_update  # noqa: E402
+from pathplan_cli.config import World, load_experiment, parse  # noqa: E402
+from pathplan_cli.core.objective import Scene  # noqa: E402
+from pathplan_cli.learn import evaluate  # noqa: E402
+from pathplan_cli.learn import reinforce as learn  # noqa: E402
 
 EXPERIMENT = "experiments/paper.yaml"
 B0 = np.array([1.0, 1.0, 1.0])

@@ -1,6 +1,6 @@
 """Search and score reconstructions of the paper's lost Fig. 1 (the chain in docs/world-search.md).
 
-The paper's four findings are judged by pathplan.analysis.findings (the same checks as
+The paper's four findings are judged by pathplan_cli.analysis.findings (the same checks as
 `make reproduce`), under experiments/paper.yaml:
   1. deterministic path at b0 = (1,1,1) collides at time 13-17 (paper: 15), arrives within ~20 steps;
   2. mean R of the stochastic policy at b0 within 4.35 +- 0.6 (paper: 4.35);
@@ -18,10 +18,10 @@ The paper's four findings are judged by pathplan.analysis.findings (the same che
         --sigma 0.5 --n 300 --proxy 0 --out /tmp/worlds
 
 Stochastic episodes (criterion 2, the predictor g, the learning runs) go through learn.run with a chunk
-runner: ``kernels`` (pathplan.fast.make_runner, the project's compiled path; always used for
+runner: ``kernels`` (pathplan_cli.fast.make_runner, the project's compiled path; always used for
 criteria 1-2) or ``reference`` (learn.reference_chunk; slow: ~20 ms per episode) for the learning runs.
 Deterministic paths (criteria 1 and 4) are the compiled argmin rollout (ChunkRunner.deterministic,
-pathplan/fast/argmin.py), the same paths as evaluate.deterministic step for step (tests/test_fast_argmin.py).
+pathplan_cli/fast/argmin.py), the same paths as evaluate.deterministic step for step (tests/test_fast_argmin.py).
 """
 
 from __future__ import annotations
@@ -39,13 +39,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from world_family import family, perturb, sample_params  # noqa: E402
 
-from pathplan import fast as kernels  # noqa: E402
-from pathplan.analysis import findings as sc  # noqa: E402
-from pathplan.analysis.stats import expected_update, window_means  # noqa: E402
-from pathplan.config import Experiment, World, load_experiment, load_world, parse  # noqa: E402
-from pathplan.core.objective import Scene  # noqa: E402
-from pathplan.learn import evaluate  # noqa: E402
-from pathplan.learn import reinforce as learn  # noqa: E402
+from pathplan_cli import fast as kernels  # noqa: E402
+from pathplan_cli.analysis import findings as sc  # noqa: E402
+from pathplan_cli.analysis.stats import expected_update, window_means  # noqa: E402
+from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse  # noqa: E402
+from pathplan_cli.core.objective import Scene  # noqa: E402
+from pathplan_cli.learn import evaluate  # noqa: E402
+from pathplan_cli.learn import reinforce as learn  # noqa: E402
 
 EXPERIMENT = "experiments/paper.yaml"
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from pathplan.analysis.suite_report import figure, markdown, per_world  # noqa: E402
+from pathplan_cli.analysis.suite_report import figure, markdown, per_world  # noqa: E402
 
 HEAD = """# Learning on the generated suite: does the paper's method generalise?
 

@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pathplan.config import load_experiment, load_world
-from pathplan.core.team import TeamScene
-from pathplan.learn.runner import runner_for
-from pathplan.learn.team_metrics import team_episodes
+from pathplan_cli.config import load_experiment, load_world
+from pathplan_cli.core.team import TeamScene
+from pathplan_cli.learn.runner import runner_for
+from pathplan_cli.learn.team_metrics import team_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENT = {"repulsion, clip_weights": "team_clip", "repulsion": "team"}

@@ -27,9 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from team_results import learn_and_score  # noqa: E402
 
-from pathplan.analysis.team_plots import plot_team_episode  # noqa: E402
-from pathplan.config import Experiment, load_experiment, load_world, parse  # noqa: E402
-from pathplan.core.team import TeamScene, team_rollout  # noqa: E402
+from pathplan_cli.analysis.team_plots import plot_team_episode  # noqa: E402
+from pathplan_cli.config import Experiment, load_experiment, load_world, parse  # noqa: E402
+from pathplan_cli.core.team import TeamScene, team_rollout  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

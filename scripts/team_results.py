@@ -31,12 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pathplan.analysis.team_plots import plot_team_episode
-from pathplan.config import Experiment, load_experiment, load_world, parse
-from pathplan.core.team import TeamScene, team_rollout
-from pathplan.learn.reinforce import LearnerState, run
-from pathplan.learn.runner import runner_for
-from pathplan.learn.team_metrics import describe_team, team_episodes, team_stats
+from pathplan_cli.analysis.team_plots import plot_team_episode
+from pathplan_cli.config import Experiment, load_experiment, load_world, parse
+from pathplan_cli.core.team import TeamScene, team_rollout
+from pathplan_cli.learn.reinforce import LearnerState, run
+from pathplan_cli.learn.runner import runner_for
+from pathplan_cli.learn.team_metrics import describe_team, team_episodes, team_stats
 
 ROOT = Path(__file__).resolve().parents[1]
 SETS = {  # name -> cases: world, experiment, the interaction terms, episodes as a multiple of --episodes

@@ -3,7 +3,7 @@
 .venv/bin/python scripts/tune_comparison.py run --out runs/tune-comparison      # resumable: finished tunes are kept
 .venv/bin/python scripts/tune_comparison.py report --out runs/tune-comparison   # tables + figures into docs/
 
-What is run (each tune through `pathplan.runs.tune.tune`, the function behind
+What is run (each tune through `pathplan_cli.runs.tune.tune`, the function behind
 `pathplan tune`, one process, one tune at a time), in this order, so that a run
 stopped early has the cheap parts complete:
 
@@ -39,10 +39,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from pathplan import config  # noqa: E402
-from pathplan.analysis import tune_report  # noqa: E402
-from pathplan.learn.scoring import Worlds  # noqa: E402
-from pathplan.runs import tune as tn  # noqa: E402
+from pathplan_cli import config  # noqa: E402
+from pathplan_cli.analysis import tune_report  # noqa: E402
+from pathplan_cli.learn.scoring import Worlds  # noqa: E402
+from pathplan_cli.runs import tune as tn  # noqa: E402
 
 METHODS = ("reinforce", "random", "cma", "tpe")
 SEEDS = (0, 1, 2)

@@ -28,8 +28,8 @@ def run_name(world: str, cells: tuple[int, int], seed: int) -> str:
 
 
 def make_runs(out: Path, episodes: int) -> list[Path]:
-    from pathplan import config
-    from pathplan.runs import training
+    from pathplan_cli import config
+    from pathplan_cli.runs import training
 
     dirs = []
     for world in WORLDS:
@@ -57,7 +57,7 @@ def main() -> None:
     if a.what == "run":
         from concurrent.futures import ProcessPoolExecutor
 
-        from pathplan.runs.sweep import run_job
+        from pathplan_cli.runs.sweep import run_job
 
         dirs = make_runs(a.out, a.episodes)
         with ProcessPoolExecutor(max_workers=a.workers) as pool:
@@ -80,7 +80,7 @@ def learned_weights(run_dir: Path):
     """``(initial (3,), learned (3,) or (C, 3))`` from ``weights.json``."""
     import numpy as np
 
-    from pathplan.core.field import flat
+    from pathplan_cli.core.field import flat
 
     wj = json.loads((run_dir / "weights.json").read_text())
     return np.array(wj["initial"], float), (flat(wj["field"]) if "field" in wj else np.array(wj["final"], float))
@@ -116,10 +116,10 @@ def visits(scene, exp, b, episodes: int = 2000, seed: int = 7) -> dict:
     median steps per episode in a used cell."""
     import numpy as np
 
-    from pathplan.core.field import start_field
-    from pathplan.core.records import EpisodeBatch
-    from pathplan.learn.reinforce import LearnerState
-    from pathplan.learn.runner import runner_for
+    from pathplan_cli.core.field import start_field
+    from pathplan_cli.core.records import EpisodeBatch
+    from pathplan_cli.learn.reinforce import LearnerState
+    from pathplan_cli.learn.runner import runner_for
 
     frozen = exp.model_copy(update={"learning": exp.learning.model_copy(update={"epsilon": 0.0})})
     b = np.asarray(b, float)
@@ -139,10 +139,10 @@ def visits(scene, exp, b, episodes: int = 2000, seed: int = 7) -> dict:
 def report(out: Path) -> dict:
     import numpy as np
 
-    from pathplan import config
-    from pathplan.core.objective import Scene
-    from pathplan.learn.evaluate import describe, deterministic
-    from pathplan.runlog import read_log
+    from pathplan_cli import config
+    from pathplan_cli.core.objective import Scene
+    from pathplan_cli.learn.evaluate import describe, deterministic
+    from pathplan_cli.runlog import read_log
 
     rows, runs = [], {}
     for world in WORLDS:
@@ -223,12 +223,12 @@ def figures(out: Path, docs: Path) -> list[Path]:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from pathplan import config
-    from pathplan.analysis.drawing import draw_world
-    from pathplan.analysis.stats import window_means
-    from pathplan.core.objective import Scene
-    from pathplan.learn.evaluate import deterministic
-    from pathplan.runlog import read_log
+    from pathplan_cli import config
+    from pathplan_cli.analysis.drawing import draw_world
+    from pathplan_cli.analysis.stats import window_means
+    from pathplan_cli.core.objective import Scene
+    from pathplan_cli.learn.evaluate import deterministic
+    from pathplan_cli.runlog import read_log
 
     made = []
     # the learned deterministic paths, every world x field, 3 seeds each, on the unlearned one
@@ -291,7 +291,7 @@ def figures(out: Path, docs: Path) -> list[Path]:
     for cells in ((4, 4), (8, 8)):
         d = out / run_name("box_and_door", cells, SEEDS[0])
         if not (d / "fig7_weight_field.png").exists():
-            from pathplan.analysis.plots import plot_run
+            from pathplan_cli.analysis.plots import plot_run
 
             plot_run(d)
         made.append(docs / f"weight-field-box_and_door-{cells[0]}x{cells[1]}.png")

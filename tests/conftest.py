@@ -16,9 +16,9 @@ from typing import Any  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from pathplan import config  # noqa: E402
-from pathplan.config import Experiment, World  # noqa: E402
-from pathplan.core.geometry import Geometry  # noqa: E402
+from pathplan_cli import config  # noqa: E402
+from pathplan_cli.config import Experiment, World  # noqa: E402
+from pathplan_cli.core.geometry import Geometry  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 WORLDS = sorted((REPO / "worlds").glob("*.yaml"))

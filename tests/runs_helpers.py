@@ -8,7 +8,7 @@ from pathlib import Path
 
 from typer.testing import CliRunner
 
-from pathplan.cli.app import app
+from pathplan_cli.cli.app import app
 
 SMALL = """
 name: small

@@ -14,10 +14,10 @@ import pytest
 from conftest import EXPERIMENTS, REPO, WORLDS
 from typer.testing import CliRunner
 
-from pathplan import config
-from pathplan.cli.app import app
-from pathplan.core.objective import Scene
-from pathplan.learn.evaluate import deterministic
+from pathplan_cli import config
+from pathplan_cli.cli.app import app
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.learn.evaluate import deterministic
 
 EXPERIMENT = REPO / "experiments" / "paper.yaml"
 MIN_TRAVEL = 20.0  # world units; "moves" means more than a couple of steps' worth

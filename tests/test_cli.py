@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from pathplan.cli.app import app
+from pathplan_cli.cli.app import app
 
 runner = CliRunner()
 
@@ -130,7 +130,7 @@ def test_plan_plot_writes_a_png_of_the_path(tmp_path):
 
 
 def test_version_prints_the_package_version():
-    from pathplan import __version__
+    from pathplan_cli import __version__
 
     res = invoke("--version")
     assert res.exit_code == 0
@@ -144,7 +144,7 @@ def test_sigterm_outside_learn_exits_130(tmp_path):
 
     f = tmp_path / "odd.yaml"  # a lattice the kernel cannot tabulate: a slow loop, and a note when it starts
     f.write_text("arena: {width: 10, height: 10}\nstart: [2, 5]\ngoal: [8, 5]\ncandidates: {v_max: 1, step: 0.3}\n")
-    cmd = [sys.executable, "-m", "pathplan", "evaluate", str(f), "--episodes", "100000000"]
+    cmd = [sys.executable, "-m", "pathplan_cli", "evaluate", str(f), "--episodes", "100000000"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert "note:" in proc.stderr.readline()  # the episodes are running now
     proc.send_signal(signal.SIGTERM)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from runs_helpers import SMALL, invoke
 
-from pathplan.cli import render
+from pathplan_cli.cli import render
 
 
 @pytest.fixture

@@ -5,7 +5,7 @@ import math
 
 from rich.console import Console
 
-from pathplan.cli import render
+from pathplan_cli.cli import render
 
 
 def text(renderable) -> str:

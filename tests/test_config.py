@@ -10,9 +10,9 @@ import pytest
 import yaml
 from conftest import EXPERIMENTS, WORLDS, world_data
 
-from pathplan import config
-from pathplan.config import Circle, Experiment, Polygon, Rectangle, World
-from pathplan.errors import PathplanError
+from pathplan_cli import config
+from pathplan_cli.config import Circle, Experiment, Polygon, Rectangle, World
+from pathplan_cli.errors import PathplanError
 
 
 def _drop(d: dict, key: str) -> dict:

@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathplan import config
-from pathplan.config import World
-from pathplan.config.load import _bundled_dirs
-from pathplan.core.geometry import Geometry
+from pathplan_cli import config
+from pathplan_cli.config import World
+from pathplan_cli.config.load import _bundled_dirs
+from pathplan_cli.core.geometry import Geometry
 
 PACKAGE = Path(config.__file__).resolve().parents[1]
 
@@ -79,16 +79,19 @@ def test_config_clearance_equals_geometry_dist(seed):
 
 
 def test_config_imports_nothing_from_the_core():
-    code = "import sys, pathplan.config; print(sorted(m for m in sys.modules if m.startswith('pathplan')))"
+    code = "import sys, pathplan_cli.config; print(sorted(m for m in sys.modules if m.startswith('pathplan')))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert "pathplan.core" not in out, out
+    assert "pathplan_cli.core" not in out, out
     tree = ast.parse((PACKAGE / "config" / "models.py").read_text())
     imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
     imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    # from pathplan import planar, and the limits' constants (tests/test_limits.py: they import only errors)
-    assert {m for m in imported if m and m.startswith("pathplan")} == {"pathplan", "pathplan.config"}
+    # from pathplan_cli import planar, and the limits' constants (tests/test_limits.py: they import only errors)
+    assert {m for m in imported if m and m.startswith("pathplan")} == {"pathplan_cli", "pathplan_cli.config"}
     names = {(n.module, a.name) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names}
-    assert {x for x in names if x[0].startswith("pathplan")} == {("pathplan", "planar"), ("pathplan.config", "limits")}
+    assert {x for x in names if x[0].startswith("pathplan")} == {
+        ("pathplan_cli", "planar"),
+        ("pathplan_cli.config", "limits"),
+    }
 
 
 def test_bundled_files_are_found_beside_the_package():

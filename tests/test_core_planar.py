@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pathplan import planar
+from pathplan_cli import planar
 
 SQUARE_X, SQUARE_Y = [0.0, 4.0, 4.0, 0.0], [0.0, 0.0, 4.0, 4.0]  # two horizontal edges
 

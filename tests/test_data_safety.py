@@ -63,7 +63,7 @@ def test_plan_plot_checks_suffix_and_existing(tmp_path):
 
 
 def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
-    from pathplan.runs.outputs import write_via_tmp
+    from pathplan_cli.runs.outputs import write_via_tmp
 
     f = tmp_path / "a.csv"
     f.write_text("old")
@@ -108,7 +108,19 @@ def test_a_second_learn_on_a_running_directory_is_refused(tmp_path):
     world = tmp_path / "w.yaml"
     world.write_text(SMALL)
     run = tmp_path / "r"
-    cmd = [sys.executable, "-m", "pathplan", "learn", str(world), "-n", "2000000", "-o", str(run), "-q", "--no-plots"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "pathplan_cli",
+        "learn",
+        str(world),
+        "-n",
+        "2000000",
+        "-o",
+        str(run),
+        "-q",
+        "--no-plots",
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         deadline = time.time() + 60
@@ -126,7 +138,7 @@ def test_a_second_learn_on_a_running_directory_is_refused(tmp_path):
 
 
 def test_the_lock_is_reentrant_and_released(tmp_path):
-    from pathplan.runs.lock import run_lock
+    from pathplan_cli.runs.lock import run_lock
 
     with run_lock(tmp_path), run_lock(tmp_path):
         assert (tmp_path / ".lock").read_text().strip() == str(os.getpid())

@@ -13,8 +13,8 @@ from collections import namedtuple
 import pytest
 from runs_helpers import SMALL, invoke, make_run, refused, snapshot, weights
 
-from pathplan.runlog import read_log
-from pathplan.runs import rundir
+from pathplan_cli.runlog import read_log
+from pathplan_cli.runs import rundir
 
 Usage = namedtuple("Usage", "total used free")
 
@@ -39,7 +39,7 @@ def test_learn_prints_its_estimate(world, tmp_path):
 
 
 def test_a_log_that_does_not_fit_is_refused_before_anything_is_written(world, tmp_path, monkeypatch):
-    from pathplan.runs import estimate
+    from pathplan_cli.runs import estimate
 
     monkeypatch.setattr(estimate.shutil, "disk_usage", lambda p: Usage(10**6, 10**6 - 1000, 1000))
     out = tmp_path / "r"
@@ -50,7 +50,7 @@ def test_a_log_that_does_not_fit_is_refused_before_anything_is_written(world, tm
 
 
 def test_a_resume_that_does_not_fit_is_refused_and_changes_nothing(tmp_path, monkeypatch):
-    from pathplan.runs import estimate
+    from pathplan_cli.runs import estimate
 
     run = make_run(tmp_path, 2000)
     before = snapshot(run)
@@ -60,7 +60,7 @@ def test_a_resume_that_does_not_fit_is_refused_and_changes_nothing(tmp_path, mon
 
 
 def test_a_run_over_a_day_needs_force(world, tmp_path, monkeypatch):
-    from pathplan.runs import estimate
+    from pathplan_cli.runs import estimate
 
     monkeypatch.setattr(estimate, "MAX_HOURS", 1e-9)
     out = tmp_path / "r"
@@ -76,14 +76,14 @@ def _limit_file_size():
 
 def test_a_disk_that_fills_mid_run_is_exit_2_and_resumable(world, tmp_path):
     run = tmp_path / "r"
-    cmd = [sys.executable, "-m", "pathplan", "learn", str(world), "-n", "20000", "-o", str(run)]
+    cmd = [sys.executable, "-m", "pathplan_cli", "learn", str(world), "-n", "20000", "-o", str(run)]
     cmd += ["-q", "--no-plots", "--checkpoint-every", "2000"]
     res = subprocess.run(cmd, capture_output=True, text=True, preexec_fn=_limit_file_size, timeout=300)
     assert res.returncode == 2, (res.returncode, res.stderr)
     assert f"disk full while writing {run / 'log-0000.mcap'}" in " ".join(res.stderr.split())
     assert "Traceback" not in res.stderr
     assert not [p.name for p in run.iterdir() if ".tmp" in p.name]
-    from pathplan.runs.checkpoint import parse
+    from pathplan_cli.runs.checkpoint import parse
 
     state, _, totals = parse((run / "checkpoint.json").read_text(), run / "checkpoint.json")
     assert 0 < state.episode < 20000

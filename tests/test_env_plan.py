@@ -13,12 +13,12 @@ from conftest import make_world
 from gymnasium.utils.env_checker import check_env
 from typer.testing import CliRunner
 
-from pathplan import config
-from pathplan.cli.app import app
-from pathplan.core.objective import energy
-from pathplan.core.policy import boltzmann_weights, sample
-from pathplan.env import ENV_ID, PlanEnv
-from pathplan.errors import PathplanError
+from pathplan_cli import config
+from pathplan_cli.cli.app import app
+from pathplan_cli.core.objective import energy
+from pathplan_cli.core.policy import boltzmann_weights, sample
+from pathplan_cli.env import ENV_ID, PlanEnv
+from pathplan_cli.errors import PathplanError
 
 SMALL = dict(
     arena={"width": 40, "height": 30},

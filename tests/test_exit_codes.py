@@ -9,7 +9,7 @@ import sys
 import pytest
 from runs_helpers import SMALL, invoke
 
-from pathplan.cli import plan as plan_cmd
+from pathplan_cli.cli import plan as plan_cmd
 
 
 def flat(text: str) -> str:
@@ -104,7 +104,7 @@ def test_a_bug_is_exit_1_and_says_how_to_see_the_traceback(monkeypatch):
 
 
 def test_an_echoed_message_is_truncated(monkeypatch):
-    from pathplan.errors import PathplanError
+    from pathplan_cli.errors import PathplanError
 
     def boom(*a, **k):
         raise PathplanError("x" * 1_000_000)
@@ -117,7 +117,7 @@ def test_an_echoed_message_is_truncated(monkeypatch):
 def test_the_installed_entry_point_maps_errors_the_same_way(tmp_path):
     """The real process: exit codes and stderr as a user sees them (no CliRunner)."""
     env = {**os.environ, "PATHPLAN_DEBUG": ""}
-    cmd = [sys.executable, "-m", "pathplan"]
+    cmd = [sys.executable, "-m", "pathplan_cli"]
     r = subprocess.run([*cmd, "plan", "-d", "-w", "1e308,1,1"], capture_output=True, text=True, env=env)
     assert r.returncode == 2 and "--weights" in r.stderr and "Warning" not in r.stderr, r.stderr
     r = subprocess.run(
@@ -131,10 +131,10 @@ def test_weights_that_overflow_e_v_are_refused_by_the_rollout_itself():
     rollout that plan and evaluate use checks E_v itself."""
     import numpy as np
 
-    from pathplan.config import Experiment, load_world
-    from pathplan.core.objective import Scene
-    from pathplan.errors import PathplanError
-    from pathplan.learn.evaluate import checked_rollout
+    from pathplan_cli.config import Experiment, load_world
+    from pathplan_cli.core.objective import Scene
+    from pathplan_cli.errors import PathplanError
+    from pathplan_cli.learn.evaluate import checked_rollout
 
     scene = Scene.build(load_world("fig1"), Experiment())
     with pytest.raises(PathplanError, match="overflows"):
@@ -143,9 +143,9 @@ def test_weights_that_overflow_e_v_are_refused_by_the_rollout_itself():
 
 def test_an_error_message_keeps_its_square_brackets():
     """Messages are printed as text, not Rich markup: "pathplan[ray]" must not lose "[ray]"."""
-    from pathplan.cli.app import fail
-    from pathplan.cli.console import err
-    from pathplan.errors import PathplanError
+    from pathplan_cli.cli.app import fail
+    from pathplan_cli.cli.console import err
+    from pathplan_cli.errors import PathplanError
 
     with err.capture() as cap:
         fail(PathplanError("Ray is not installed: pip install 'pathplan[ray]'"))

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathplan import config
-from pathplan.config import World
-from pathplan.core.objective import Scene
-from pathplan.errors import PathplanError
-from pathplan.fast import make_runner
-from pathplan.learn.evaluate import deterministic
+from pathplan_cli import config
+from pathplan_cli.config import World
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.fast import make_runner
+from pathplan_cli.learn.evaluate import deterministic
 from tests.test_kernels import HALF, SMALL, THIN
 
 REPO = Path(__file__).resolve().parent.parent

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from pathplan.analysis import findings as f
-from pathplan.analysis.report import SeedResult
+from pathplan_cli.analysis import findings as f
+from pathplan_cli.analysis.report import SeedResult
 
 BEFORE = {"R": 4.4, "R_time": 6.7, "R_dist": 2.3}
 LAST = {"R": 9.1, "R_time": 9.0, "R_dist": 9.2}

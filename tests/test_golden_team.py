@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from pathplan.cli.app import app
-from pathplan.runlog import read_log
+from pathplan_cli.cli.app import app
+from pathplan_cli.runlog import read_log
 
 DATA = Path(__file__).parent / "data" / "golden" / "teams"
 

@@ -12,15 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathplan import config
-from pathplan.config import Experiment, World
-from pathplan.core.objective import Scene
-from pathplan.core.records import EpisodeBatch
-from pathplan.errors import PathplanError
-from pathplan.fast import make_runner, step
-from pathplan.fast.chunk import learn_chunk
-from pathplan.fast.geometry import segment_clearance
-from pathplan.learn.reinforce import LearnerState, reference_chunk
+from pathplan_cli import config
+from pathplan_cli.config import Experiment, World
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.fast import make_runner, step
+from pathplan_cli.fast.chunk import learn_chunk
+from pathplan_cli.fast.geometry import segment_clearance
+from pathplan_cli.learn.reinforce import LearnerState, reference_chunk
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -252,7 +252,7 @@ def test_thin_obstacles_between_lattice_points_match_reference(seed):
 
 
 def test_segment_intersection_is_planar_compiled():
-    from pathplan import planar
-    from pathplan.fast import geometry
+    from pathplan_cli import planar
+    from pathplan_cli.fast import geometry
 
     assert geometry.segments_intersect.py_func is planar.segments_intersect

@@ -43,13 +43,13 @@ def test_the_package_keeps_its_import_contracts(tmp_path):
     [
         (
             "core/policy.py",
-            "from pathplan.runlog import read_log",
-            "pathplan.core is not allowed to import pathplan.runlog",
+            "from pathplan_cli.runlog import read_log",
+            "pathplan_cli.core is not allowed to import pathplan_cli.runlog",
         ),
         (
             "fast/__init__.py",
-            "from pathplan.learn import reinforce",
-            "pathplan.fast is not allowed to import pathplan.learn",
+            "from pathplan_cli.learn import reinforce",
+            "pathplan_cli.fast is not allowed to import pathplan_cli.learn",
         ),
         ("config/__init__.py", "import matplotlib", "do no I/O"),
     ],

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from pathplan.config import Experiment, World, parse
-from pathplan.core.objective import Scene
-from pathplan.learn.reinforce import LearnerState, reference_chunk, run
+from pathplan_cli.config import Experiment, World, parse
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.learn.reinforce import LearnerState, reference_chunk, run
 
 TINY = {
     "arena": {"width": 10, "height": 10},
@@ -50,7 +50,7 @@ def test_one_learning_step_equals_hand_computation():
     expected_b = np.ones(3) + 0.01 * R * elig
 
     state = LearnerState.start(exp)
-    from pathplan.core.records import EpisodeBatch
+    from pathplan_cli.core.records import EpisodeBatch
 
     out = EpisodeBatch.empty(1, scene.max_steps)
     reference_chunk(scene, exp, state, np.array([[u]]), out)
@@ -65,7 +65,7 @@ def test_one_learning_step_equals_hand_computation():
 def test_batch_variant_sums_updates_at_frozen_weights():
     scene, exp = tiny(batch=2)
     state = LearnerState.start(exp)
-    from pathplan.core.records import EpisodeBatch
+    from pathplan_cli.core.records import EpisodeBatch
 
     out = EpisodeBatch.empty(2, 1)
     reference_chunk(scene, exp, state, np.array([[0.999], [0.1]]), out)
@@ -128,9 +128,9 @@ def test_long_episodes_get_small_chunks_with_the_same_result():
     """A chunk is capped at CHUNK_STEPS steps; chunk boundaries change no result (randomness contract)."""
     import numpy as np
 
-    from pathplan.config import Experiment, World, parse
-    from pathplan.core.objective import Scene
-    from pathplan.learn.reinforce import CHUNK_STEPS, LearnerState, run
+    from pathplan_cli.config import Experiment, World, parse
+    from pathplan_cli.core.objective import Scene
+    from pathplan_cli.learn.reinforce import CHUNK_STEPS, LearnerState, run
 
     world = parse(World, {"arena": {"width": 60, "height": 60}, "start": [10, 10], "goal": [50, 50],
                           "candidates": {"v_max": 3, "step": 1}, "max_steps": 200}, "w")  # fmt: skip
@@ -141,7 +141,7 @@ def test_long_episodes_get_small_chunks_with_the_same_result():
     b = run(scene, exp, LearnerState.start(exp), 24, chunk=7)
     assert sizes[0] == 1000  # 1000 x 200 steps fits under the cap
     np.testing.assert_array_equal(a.b, b.b)
-    import pathplan.learn.reinforce as rf
+    import pathplan_cli.learn.reinforce as rf
 
     old = rf.CHUNK_STEPS
     try:

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from pathplan.cli.app import app
-from pathplan.runlog import read_log
+from pathplan_cli.cli.app import app
+from pathplan_cli.runlog import read_log
 
 runner = CliRunner()
 
@@ -82,7 +82,7 @@ def test_a_stop_signal_stops_cleanly_and_resume_matches_an_uninterrupted_run(wor
     cmd = [
         sys.executable,
         "-m",
-        "pathplan",
+        "pathplan_cli",
         "learn",
         str(world),
         "-n",
@@ -113,7 +113,7 @@ def test_a_stop_signal_stops_cleanly_and_resume_matches_an_uninterrupted_run(wor
 
 def test_sigkill_before_the_first_checkpoint_can_be_resumed(world, tmp_path):
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "pathplan", "learn", str(world), "-n", "1000000", "--out", str(out), "-q"]
+    cmd = [sys.executable, "-m", "pathplan_cli", "learn", str(world), "-n", "1000000", "--out", str(out), "-q"]
     proc = subprocess.Popen(cmd + ["--checkpoint-every", "10000000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.time() + 120
     while not (out / "log-0000.mcap").exists() and time.time() < deadline:

@@ -17,13 +17,13 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from pathplan import config
-from pathplan.cli.app import app
-from pathplan.config import limits
-from pathplan.config.messages import shown
-from pathplan.core.candidates import candidate_set
-from pathplan.core.objective import Scene
-from pathplan.errors import PathplanError
+from pathplan_cli import config
+from pathplan_cli.cli.app import app
+from pathplan_cli.config import limits
+from pathplan_cli.config.messages import shown
+from pathplan_cli.core.candidates import candidate_set
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.errors import PathplanError
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLD = yaml.safe_load((ROOT / "worlds" / "fig1.yaml").read_text())
@@ -51,10 +51,10 @@ def _limit_memory() -> None:
 
 
 def refused_in_subprocess(path: Path | str, seconds: float = 30) -> str:
-    """``python -m pathplan plan PATH`` under a 1.5 GB address-space limit: exit 2, in time."""
+    """``python -m pathplan_cli plan PATH`` under a 1.5 GB address-space limit: exit 2, in time."""
     t0 = time.monotonic()
     res = subprocess.run(
-        [sys.executable, "-m", "pathplan", "plan", str(path)],
+        [sys.executable, "-m", "pathplan_cli", "plan", str(path)],
         preexec_fn=_limit_memory,
         capture_output=True,
         text=True,
@@ -280,7 +280,7 @@ def test_largest_values_keep_energy_finite():
     assert 3 * limits.MAX_WEIGHT * E_max < 1e20
     assert 3 * limits.MAX_WEIGHT * E_max / limits.MIN_TEMPERATURE < 1e30
     v = np.array([[L, 0.0], [-L, 0.0]])
-    from pathplan.core.objective import energy, smoothness_term
+    from pathplan_cli.core.objective import energy, smoothness_term
 
     E = np.stack([v[:, 0] ** 2, smoothness_term(v, np.array([L, L])), np.full(2, limits.MAX_CONSTANT)], axis=1)
     assert np.isfinite(energy(E, np.full(3, limits.MAX_WEIGHT))).all()
@@ -303,4 +303,4 @@ def test_limits_module_imports_only_errors():
     """The models import the limits; the limits bring nothing else of the project with them."""
     tree = ast.parse((ROOT / "pathplan" / "config" / "limits.py").read_text())
     imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
-    assert {m for m in imported if m and m.startswith("pathplan")} == {"pathplan.errors"}
+    assert {m for m in imported if m and m.startswith("pathplan")} == {"pathplan_cli.errors"}

@@ -27,10 +27,10 @@ from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from runs_helpers import SMALL, invoke, refused
 
-from pathplan import config
-from pathplan.core.records import EpisodeBatch
-from pathplan.runlog import live
-from pathplan.runlog.scenes import world_scene
+from pathplan_cli import config
+from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.runlog import live
+from pathplan_cli.runlog.scenes import world_scene
 
 SUBPROTOCOL = "foxglove.sdk.v1"
 REPO = Path(__file__).resolve().parent.parent
@@ -44,7 +44,7 @@ def free_port() -> int:
 
 def start_learn(port: int, out: Path, *args) -> subprocess.Popen:
     """``pathplan learn --live`` in a process of its own (the client runs in this one)."""
-    cmd = [sys.executable, "-m", "pathplan", "learn", "-q", "--no-plots", "--out", str(out)]
+    cmd = [sys.executable, "-m", "pathplan_cli", "learn", "-q", "--no-plots", "--out", str(out)]
     cmd += ["--live", "--port", str(port), *map(str, args)]
     env = {**os.environ, "MPLBACKEND": "Agg"}
     return subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -231,7 +231,7 @@ def test_the_rate_is_bounded_whatever_the_episode_rate(watched):
 
 
 def test_the_log_is_written_as_without_live(watched):
-    from pathplan.runlog import read_log
+    from pathplan_cli.runlog import read_log
 
     assert read_log(watched["out"]).episodes == N
 

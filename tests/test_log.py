@@ -17,12 +17,12 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from pathplan.config import Experiment, World, parse
-from pathplan.core.objective import Scene
-from pathplan.core.records import EpisodeBatch
-from pathplan.errors import PathplanError
-from pathplan.learn import reinforce as learn
-from pathplan.runlog import NS_PER_EPISODE, RunLog, log_files, read_log, schema
+from pathplan_cli.config import Experiment, World, parse
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.learn import reinforce as learn
+from pathplan_cli.runlog import NS_PER_EPISODE, RunLog, log_files, read_log, schema
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -209,7 +209,7 @@ CHILD = textwrap.dedent(
     import sys, time
     sys.path.insert(0, {tests!r})
     from test_log import small_world, experiment, synthetic_batch
-    from pathplan.runlog import RunLog
+    from pathplan_cli.runlog import RunLog
     log = RunLog({run!r}, small_world(), experiment(), flush_every=100)
     k = 0
     while True:
@@ -266,7 +266,7 @@ def test_flush_puts_every_written_episode_on_disk(tmp_path):
 
 
 def test_writer_thread_error_reaches_the_caller(tmp_path, monkeypatch):
-    import pathplan.runlog.writer as writer
+    import pathplan_cli.runlog.writer as writer
 
     def boom(batch):
         raise OSError(28, "No space left on device")

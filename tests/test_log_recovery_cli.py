@@ -84,7 +84,7 @@ def test_bench_times_a_world_learn_accepts(tmp_path):
 
 
 def test_diverging_weights_are_recognised():
-    from pathplan.learn.health import diverging
+    from pathplan_cli.learn.health import diverging
 
     b0 = [1.0, 1.0, 1.0]
     assert diverging(b0, b0, [1.001, 0.999, 1.0]) is None

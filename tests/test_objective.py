@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from conftest import make_world
 
-from pathplan.config import Experiment
-from pathplan.core.candidates import candidate_set
-from pathplan.core.objective import Scene, collision_term, energy, goal_term, smoothness_term
+from pathplan_cli.config import Experiment
+from pathplan_cli.core.candidates import candidate_set
+from pathplan_cli.core.objective import Scene, collision_term, energy, goal_term, smoothness_term
 
 
 # ------------------------------------------------------------------ candidates

@@ -10,13 +10,13 @@ import pytest
 from PIL import Image
 from test_log import experiment, small_world, synthetic_batch, write_synthetic
 
-from pathplan.analysis.plots import DPI, FIGSIZE, plot_episode, plot_rewards, plot_run
-from pathplan.analysis.replay import episode_gif, export_csv, sparkline, summary
-from pathplan.core.episode import rollout
-from pathplan.core.objective import Scene
-from pathplan.errors import PathplanError
-from pathplan.learn import reinforce as learn
-from pathplan.runlog import RunLog, log_files, read_log
+from pathplan_cli.analysis.plots import DPI, FIGSIZE, plot_episode, plot_rewards, plot_run
+from pathplan_cli.analysis.replay import episode_gif, export_csv, sparkline, summary
+from pathplan_cli.core.episode import rollout
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.learn import reinforce as learn
+from pathplan_cli.runlog import RunLog, log_files, read_log
 
 PIXELS = (int(FIGSIZE[0] * DPI), int(FIGSIZE[1] * DPI))
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from conftest import make_world
 
-from pathplan.config import Experiment
-from pathplan.core.objective import Scene, energy
-from pathplan.core.policy import argmin, boltzmann, boltzmann_weights, eligibility, sample
+from pathplan_cli.config import Experiment
+from pathplan_cli.core.objective import Scene, energy
+from pathplan_cli.core.policy import argmin, boltzmann, boltzmann_weights, eligibility, sample
 
 
 # --------------------------------------------------------------------- softmax

@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from pathplan.runlog import read_log
+from pathplan_cli.runlog import read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -194,7 +194,7 @@ def test_after_kill_9_weights_json_agrees_with_the_checkpoint(tmp_path):
     world = tmp_path / "w.yaml"
     world.write_text(SMALL)
     run = tmp_path / "k"
-    cmd = [sys.executable, "-m", "pathplan", "learn", str(world), "-n", "2000000", "-o", str(run), "-q"]
+    cmd = [sys.executable, "-m", "pathplan_cli", "learn", str(world), "-n", "2000000", "-o", str(run), "-q"]
     proc = subprocess.Popen([*cmd, "--checkpoint-every", "2000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         deadline = time.time() + 120
@@ -206,7 +206,7 @@ def test_after_kill_9_weights_json_agrees_with_the_checkpoint(tmp_path):
     finally:
         proc.kill()
         proc.wait(30)
-    from pathplan.runs.rundir import load_weights
+    from pathplan_cli.runs.rundir import load_weights
 
     ck = json.loads((run / "checkpoint.json").read_text())
     w = load_weights(run)  # the file itself may be one checkpoint behind, for the microseconds between renames

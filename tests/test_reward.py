@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from pathplan.config import Achievement, Reward
-from pathplan.core.reward import achievement, episode_reward
+from pathplan_cli.config import Achievement, Reward
+from pathplan_cli.core.reward import achievement, episode_reward
 
 TIME = Achievement(alpha=0, beta=0, gamma=20, delta=50)
 DIST = Achievement(alpha=0, beta=15, gamma=2000, delta=2000)

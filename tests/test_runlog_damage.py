@@ -11,8 +11,8 @@ import pytest
 from mcap.reader import make_reader
 from test_log import synthetic_batch, write_synthetic
 
-from pathplan.errors import PathplanError
-from pathplan.runlog import log_files, read_log
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.runlog import log_files, read_log
 
 
 # -------------------------------------------------------------------- truncation

@@ -6,8 +6,8 @@ import numpy as np
 from mcap.reader import make_reader
 from test_log import synthetic_batch, write_synthetic
 
-from pathplan.runlog import log_files, read_log, schema
-from pathplan.runlog.decode import SCALARS, rows_fast, rows_protobuf
+from pathplan_cli.runlog import log_files, read_log, schema
+from pathplan_cli.runlog.decode import SCALARS, rows_fast, rows_protobuf
 
 
 def test_fast_decode_equals_protobuf_decode(tmp_path):

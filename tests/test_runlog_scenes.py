@@ -8,8 +8,8 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.reader import make_reader
 from test_log import small_world, synthetic_batch, write_synthetic
 
-from pathplan.runlog import log_files
-from pathplan.runlog.scenes import triangulate
+from pathplan_cli.runlog import log_files
+from pathplan_cli.runlog.scenes import triangulate
 
 
 def _area(pts) -> float:

@@ -5,7 +5,7 @@ import csv
 import numpy as np
 import pytest
 
-from pathplan.analysis.suite_report import METRICS, figure, markdown, per_world, rank_correlation
+from pathplan_cli.analysis.suite_report import METRICS, figure, markdown, per_world, rank_correlation
 
 GAINS = {  # world -> per-seed (R_before, R_last)
     "suite-000": [(4.0, 8.0), (4.1, 8.2), (3.9, 7.9)],  # improves clearly: gain ~4

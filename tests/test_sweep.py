@@ -13,11 +13,11 @@ import pytest
 from test_sweep_spec import write_spec
 from typer.testing import CliRunner
 
-from pathplan.cli.app import app
-from pathplan.config import load_sweep
-from pathplan.runs import training
-from pathplan.runs.executors import InProcess, LocalPool, RayExecutor, ray_available
-from pathplan.runs.sweep import prepare, run_sweep
+from pathplan_cli.cli.app import app
+from pathplan_cli.config import load_sweep
+from pathplan_cli.runs import training
+from pathplan_cli.runs.executors import InProcess, LocalPool, RayExecutor, ray_available
+from pathplan_cli.runs.sweep import prepare, run_sweep
 
 runner = CliRunner()
 
@@ -128,7 +128,7 @@ def test_summary_figures_and_run_directories_work_with_the_other_commands(spec, 
 def test_ctrl_c_stops_every_worker_keeps_everything_and_exits_130(tmp_path):
     spec = write_spec(tmp_path, SPEC.replace("episodes: 3000", "episodes: 2000000"))
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "pathplan", "sweep", str(spec), "--out", str(out), "--workers", "2", "-q"]
+    cmd = [sys.executable, "-m", "pathplan_cli", "sweep", str(spec), "--out", str(out), "--workers", "2", "-q"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.time() + 180
     while len(list(out.glob("*/*/log-0000.mcap"))) < 2 and time.time() < deadline:

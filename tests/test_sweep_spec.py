@@ -5,9 +5,9 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from pathplan.cli.app import app
-from pathplan.config import load_sweep
-from pathplan.errors import PathplanError
+from pathplan_cli.cli.app import app
+from pathplan_cli.config import load_sweep
+from pathplan_cli.errors import PathplanError
 
 runner = CliRunner()
 
@@ -120,7 +120,7 @@ def test_ray_executor_without_ray_exits_2(tmp_path):
     spec = write_spec(tmp_path, GOOD)
     code = (
         "import sys; sys.modules['ray'] = None\n"  # as if Ray were not installed
-        "from pathplan.cli.app import main\n"
+        "from pathplan_cli.cli.app import main\n"
         f"sys.argv = ['pathplan', 'sweep', {str(spec)!r}, '--executor', 'ray', '--out', {str(tmp_path / 'out')!r}]\n"
         "main()\n"
     )

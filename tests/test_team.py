@@ -8,15 +8,15 @@ import pytest
 import yaml
 from runs_helpers import SMALL, invoke, refused
 
-from pathplan.config import Experiment, World, load_experiment, load_world, parse
-from pathplan.config.limits import MAX_ROBOTS
-from pathplan.core.episode import rollout
-from pathplan.core.interaction import attraction_term, closest_approach, repulsion_term
-from pathplan.core.objective import Scene
-from pathplan.core.team import TeamScene, team_rollout
-from pathplan.errors import PathplanError
-from pathplan.learn.reinforce import LearnerState, reference_chunk, run
-from pathplan.learn.team import team_chunk
+from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse
+from pathplan_cli.config.limits import MAX_ROBOTS
+from pathplan_cli.core.episode import rollout
+from pathplan_cli.core.interaction import attraction_term, closest_approach, repulsion_term
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.core.team import TeamScene, team_rollout
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.learn.reinforce import LearnerState, reference_chunk, run
+from pathplan_cli.learn.team import team_chunk
 
 ARENA = {"arena": {"width": 40, "height": 10}, "candidates": {"v_max": 3, "step": 1}, "max_steps": 20}
 

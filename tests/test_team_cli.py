@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 from runs_helpers import invoke
 
-from pathplan.config import load_experiment, load_world
-from pathplan.core.team import TeamScene
-from pathplan.learn.reinforce import LearnerState, run
-from pathplan.learn.team import team_chunk
-from pathplan.runlog import read_log
-from pathplan.runlog.decode import message_to_dict, parse
-from pathplan.runlog.schema import encode_team
+from pathplan_cli.config import load_experiment, load_world
+from pathplan_cli.core.team import TeamScene
+from pathplan_cli.learn.reinforce import LearnerState, run
+from pathplan_cli.learn.team import team_chunk
+from pathplan_cli.runlog import read_log
+from pathplan_cli.runlog.decode import message_to_dict, parse
+from pathplan_cli.runlog.schema import encode_team
 
 ROOT = Path(__file__).resolve().parents[1]
 SWAP, CROSS = ROOT / "worlds" / "teams" / "team_swap.yaml", ROOT / "worlds" / "teams" / "team_crossing.yaml"
@@ -100,9 +100,9 @@ def test_one_robot_commands_refuse_a_team_naming_it(tmp_path):
     silently planned as its first robot; a robots: list of one is the classic world and passes."""
     from runs_helpers import refused
 
-    from pathplan.core.team import one_robot
-    from pathplan.env.plan import PlanEnv
-    from pathplan.errors import PathplanError
+    from pathplan_cli.core.team import one_robot
+    from pathplan_cli.env.plan import PlanEnv
+    from pathplan_cli.errors import PathplanError
 
     out = tmp_path / "tune"
     refused(
@@ -135,7 +135,7 @@ def _near(rgb: np.ndarray, colour, tol: float = 40.0) -> int:
 def test_replay_gif_draws_each_robot_in_its_colour(tmp_path):
     from PIL import Image
 
-    from pathplan.analysis.team_plots import COLOURS
+    from pathplan_cli.analysis.team_plots import COLOURS
 
     out, gif = tmp_path / "run", tmp_path / "team.gif"
     assert invoke("learn", SWAP, "-e", TEAM, "-n", 20, "--out", out, "--quiet", "--no-plots").exit_code == 0

@@ -1,4 +1,4 @@
-"""The compiled team loop (pathplan/fast/team.py) against the NumPy reference (learn/team.py),
+"""The compiled team loop (pathplan_cli/fast/team.py) against the NumPy reference (learn/team.py),
 step for step, with learning; and a team of one against the one-robot kernel, bit for bit."""
 
 from __future__ import annotations
@@ -8,13 +8,13 @@ import pytest
 import yaml
 from runs_helpers import SMALL
 
-from pathplan.config import Experiment, World, load_experiment, load_world, parse
-from pathplan.core.objective import Scene
-from pathplan.core.team import TeamScene
-from pathplan.fast import TeamRunner, make_runner
-from pathplan.learn.reinforce import LearnerState, run
-from pathplan.learn.runner import runner_for
-from pathplan.learn.team import team_chunk
+from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.core.team import TeamScene
+from pathplan_cli.fast import TeamRunner, make_runner
+from pathplan_cli.learn.reinforce import LearnerState, run
+from pathplan_cli.learn.runner import runner_for
+from pathplan_cli.learn.team import team_chunk
 
 EXACT = ("steps", "robot_steps", "robot_arrived", "robot_collided", "pair_collided", "collided", "arrived")
 CLOSE = ("R", "R_time", "R_dist", "robot_R", "robot_min_clearance", "min_robot_distance", "min_clearance",

@@ -12,12 +12,12 @@ import pytest
 import yaml
 from runs_helpers import invoke, refused
 
-from pathplan.config import Experiment, load_experiment, load_world, parse
-from pathplan.core.team import TeamScene, team_rollout
-from pathplan.fast import TeamRunner
-from pathplan.learn.reinforce import LearnerState, run
-from pathplan.learn.team import team_chunk
-from pathplan.runlog import read_log
+from pathplan_cli.config import Experiment, load_experiment, load_world, parse
+from pathplan_cli.core.team import TeamScene, team_rollout
+from pathplan_cli.fast import TeamRunner
+from pathplan_cli.learn.reinforce import LearnerState, run
+from pathplan_cli.learn.team import team_chunk
+from pathplan_cli.runlog import read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 SWAP = ROOT / "worlds" / "teams" / "team_swap.yaml"

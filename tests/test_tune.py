@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from runs_helpers import SMALL, invoke, refused, snapshot
 
-from pathplan import config
-from pathplan.analysis import tune_report
-from pathplan.learn import tuners
-from pathplan.learn.budget import Budget, BudgetExceeded
-from pathplan.learn.scoring import Worlds
-from pathplan.runs import tune as tn
-from pathplan.runs.executors import LocalPool, RayExecutor, ray_available
+from pathplan_cli import config
+from pathplan_cli.analysis import tune_report
+from pathplan_cli.learn import tuners
+from pathplan_cli.learn.budget import Budget, BudgetExceeded
+from pathplan_cli.learn.scoring import Worlds
+from pathplan_cli.runs import tune as tn
+from pathplan_cli.runs.executors import LocalPool, RayExecutor, ray_available
 
 SMALL2 = SMALL.replace("name: small", "name: small2").replace(
     "[28, 14], [34, 21], [27, 24]", "[24, 22], [33, 26], [26, 30]"

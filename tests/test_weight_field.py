@@ -12,17 +12,17 @@ import pytest
 from test_golden import GOLDEN, WORLDS
 from typer.testing import CliRunner
 
-from pathplan import config
-from pathplan.cli.app import app
-from pathplan.config import Reward
-from pathplan.core.episode import rollout
-from pathplan.core.field import cell_of, start_field
-from pathplan.core.objective import Scene, energy
-from pathplan.core.records import EpisodeBatch
-from pathplan.fast import make_runner
-from pathplan.learn.reinforce import LearnerState, reference_chunk
-from pathplan.runlog import read_log
-from pathplan.runlog.field import read_fields
+from pathplan_cli import config
+from pathplan_cli.cli.app import app
+from pathplan_cli.config import Reward
+from pathplan_cli.core.episode import rollout
+from pathplan_cli.core.field import cell_of, start_field
+from pathplan_cli.core.objective import Scene, energy
+from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.fast import make_runner
+from pathplan_cli.learn.reinforce import LearnerState, reference_chunk
+from pathplan_cli.runlog import read_log
+from pathplan_cli.runlog.field import read_fields
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -213,7 +213,7 @@ def test_a_field_cannot_be_added_to_a_started_run(tmp_path):
 def test_box_and_door_needs_opposite_trade_offs():
     """worlds/box_and_door.yaml's description: b = (1,1,1) arrives grazing the box and the door;
     a global b3 >= 1.5 clears the box but never arrives."""
-    from pathplan.learn.evaluate import deterministic
+    from pathplan_cli.learn.evaluate import deterministic
 
     w = config.load_world(REPO / "worlds" / "box_and_door.yaml")
     e = config.load_experiment("paper")
@@ -229,7 +229,7 @@ def test_box_and_door_needs_opposite_trade_offs():
 
 
 def test_b3_below_zero_in_any_cell_is_warned():
-    from pathplan.runs.training import Window, health
+    from pathplan_cli.runs.training import Window, health
 
     e = field_exp((2, 2))
     st = LearnerState.start(e)
@@ -240,7 +240,7 @@ def test_b3_below_zero_in_any_cell_is_warned():
 
 
 def test_field_scene_has_one_cell_each_coloured_by_b3():
-    from pathplan.runlog.field import FieldMessage, encode, scene
+    from pathplan_cli.runlog.field import FieldMessage, encode, scene
 
     b = start_field((1.0, 1.0, 1.0), (3, 2))
     b[5, 2] = 2.0

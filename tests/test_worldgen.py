@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from pathplan import config
-from pathplan.cli.app import app
-from pathplan.core.candidates import candidate_set
-from pathplan.core.geometry import Geometry
-from pathplan.worldgen import metrics, rank, read_index, shortest_path
-from pathplan.worldgen.generate import MIN_SEPARATION
+from pathplan_cli import config
+from pathplan_cli.cli.app import app
+from pathplan_cli.core.candidates import candidate_set
+from pathplan_cli.core.geometry import Geometry
+from pathplan_cli.worldgen import metrics, rank, read_index, shortest_path
+from pathplan_cli.worldgen.generate import MIN_SEPARATION
 
 REPO = Path(__file__).resolve().parents[1]
 SUITE = REPO / "worlds" / "suite"

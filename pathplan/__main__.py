@@ -1,3 +1,0 @@
-from pathplan.cli.app import main
-
-main()

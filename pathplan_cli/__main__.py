@@ -1,0 +1,3 @@
+from pathplan_cli.cli.app import main
+
+main()

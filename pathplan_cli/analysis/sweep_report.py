@@ -1,0 +1,229 @@
+"""A sweep's results: ``summary.csv`` (one row per run), ``summary.md`` and three figures.
+
+Every number is read back from the run directories (log, ``weights.json``,
+``before.json``), so the summary of a sweep interrupted and resumed is the
+summary of one never interrupted. Figures: learning curves per setting with a
+band over seeds (one panel per world), the last window's mean R against each
+swept key, and R before and after learning per world.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pathplan_cli.analysis.stats import window_means
+from pathplan_cli.errors import PathplanError
+
+SEED = "learning.seed"
+MAX_PANELS = 12
+COLUMNS = [
+    "status", "episodes", "b1", "b2", "b3", "R_before", "R_first", "R_last", "R_time_last", "R_dist_last",
+    "gain", "collision_rate", "arrival_rate", "wall_seconds", "error", "run_dir",
+]  # fmt: skip
+
+
+@dataclass
+class RunRecord:
+    """One run of a sweep as the driver knows it. ``status``: done, interrupted, failed or pending."""
+
+    name: str
+    world: str
+    params: dict[str, Any]
+    run_dir: Path
+    status: str
+    error: str = ""
+
+
+def _json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def run_row(rec: RunRecord, window: int) -> tuple[dict[str, Any], np.ndarray | None]:
+    """The summary row of one run and its learning curve (window means of R), None without a log."""
+    from pathplan_cli.runlog import read_log
+
+    row: dict[str, Any] = {"status": rec.status, "error": rec.error, "run_dir": str(rec.run_dir)}
+    w = _json(rec.run_dir / "weights.json") or {}
+    row["episodes"] = w.get("episodes")
+    row["wall_seconds"] = w.get("wall_seconds")
+    for k, b in enumerate(w.get("final") or []):
+        row[f"b{k + 1}"] = b
+    before = _json(rec.run_dir / "before.json")
+    row["R_before"] = before["R"]["mean"] if before else None
+    curve = None
+    if w.get("episodes"):
+        try:
+            log = read_log(rec.run_dir)
+        except PathplanError as err:
+            row["error"] = row["error"] or str(err)
+            log = None
+        if log is not None and len(log):
+            last = slice(-window, None)
+            row["R_first"] = float(log.R[:window].mean())
+            row["R_last"] = float(log.R[last].mean())
+            row["R_time_last"] = float(log.R_time[last].mean())
+            row["R_dist_last"] = float(log.R_dist[last].mean())
+            row["collision_rate"] = float((log.n_collisions[last] > 0).mean())
+            row["arrival_rate"] = float(log.arrived[last].mean())
+            curve = window_means(log.R, window)[1]
+    if row.get("R_last") is not None and row["R_before"] is not None:
+        row["gain"] = row["R_last"] - row["R_before"]
+    return row, curve
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return "" if math.isnan(v) else f"{v:.6g}"
+    if isinstance(v, list | tuple):
+        return ",".join(_cell(x) for x in v)
+    return str(v)
+
+
+def _setting(rec: RunRecord, keys: list[str]) -> str:
+    """The run's parameters other than the seed: runs of one setting differ only in their seed."""
+    return " ".join(f"{k.split('.')[-1]}={_cell(rec.params[k])}" for k in keys if k != SEED) or "base"
+
+
+def _ms(xs: list[float]) -> str:
+    xs = [x for x in xs if x is not None]
+    if not xs:
+        return ""
+    return f"{np.mean(xs):.3f} ± {np.std(xs, ddof=1):.3f}" if len(xs) > 1 else f"{xs[0]:.3f}"
+
+
+def markdown(keys: list[str], recs: list[RunRecord], rows: list[dict], window: int) -> str:
+    counts = {s: sum(r.status == s for r in recs) for s in ("done", "interrupted", "failed")}
+    lines = [
+        "# Sweep summary",
+        "",
+        f"{len(recs)} runs: " + ", ".join(f"{n} {s}" for s, n in counts.items() if n) + ".",
+        f"R_before: the stochastic policy at the initial weights ({window:,} episodes, no learning); "
+        f"R_last: the mean of the last {window:,} learning episodes; gain = R_last - R_before.",
+        "",
+        "| world | setting | runs | R_before | R_last | gain | collision rate | arrival rate |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    groups: dict[tuple[str, str], list[int]] = {}
+    for i, r in enumerate(recs):
+        groups.setdefault((r.world, _setting(r, keys)), []).append(i)
+    stats = ("R_before", "R_last", "gain", "collision_rate", "arrival_rate")
+    for (world, setting), idx in groups.items():
+        cells = [_ms([rows[i].get(k) for i in idx]) for k in stats]
+        lines.append(f"| {world} | {setting} | {len(idx)} | " + " | ".join(cells) + " |")
+    bad = [(r, row) for r, row in zip(recs, rows) if r.status != "done"]
+    if bad:
+        lines += ["", "## Runs not finished", "", "| run | status | error |", "| --- | --- | --- |"]
+        lines += [f"| {r.name} | {r.status} | {row.get('error') or ''} |" for r, row in bad]
+    figs = ("fig_curves.png", "fig_final_R.png", "fig_worlds.png")
+    lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in figs]
+    return "\n".join(lines) + "\n"
+
+
+def write(out: Path, keys: list[str], recs: list[RunRecord], window: int, plots: bool = True) -> list[Path]:
+    """Write ``summary.csv``, ``summary.md`` and (``plots``) the figures into ``out``; return the files."""
+    rows, curves = zip(*(run_row(r, window) for r in recs)) if recs else ((), ())
+    try:
+        with open(out / "summary.csv", "w", newline="", encoding="utf-8") as f:
+            wr = csv.writer(f)
+            wr.writerow(["name", "world", *keys, *COLUMNS])
+            for r, row in zip(recs, rows):
+                wr.writerow(
+                    [r.name, r.world, *(_cell(r.params[k]) for k in keys), *(_cell(row.get(c)) for c in COLUMNS)]
+                )
+        (out / "summary.md").write_text(markdown(keys, recs, list(rows), window), encoding="utf-8")
+    except OSError as err:
+        raise PathplanError(f"{out}: cannot write the summary ({err.strerror or err})") from None
+    files = [out / "summary.csv", out / "summary.md"]
+    if plots and any(c is not None for c in curves):
+        files += figures(out, keys, recs, list(rows), list(curves), window)
+    return files
+
+
+# ---------------------------------------------------------------------- figures
+def _grid(n: int):
+    import matplotlib.pyplot as plt
+
+    cols = min(n, 4)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False, sharey=True)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, list(axes.flat)
+
+
+def figures(out: Path, keys, recs, rows, curves, window: int) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pathplan_cli.analysis.plots import _save
+
+    worlds = list(dict.fromkeys(r.world for r in recs))
+    shown = worlds[:MAX_PANELS]
+    fig, axes = _grid(len(shown))
+    for ax, world in zip(axes, shown):
+        groups: dict[str, list[np.ndarray]] = {}
+        for r, c in zip(recs, curves):
+            if r.world == world and c is not None and len(c):
+                groups.setdefault(_setting(r, keys), []).append(c)
+        for setting, cs in groups.items():
+            n = min(len(c) for c in cs)
+            a = np.array([c[:n] for c in cs])
+            x = (np.arange(n) + 0.5) * window
+            (line,) = ax.plot(x, a.mean(axis=0), lw=1.2, label=f"{setting} ({len(cs)} seeds)")
+            if len(cs) > 1:
+                ax.fill_between(x, a.min(axis=0), a.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
+        ax.set_title(world, fontsize=9)
+        ax.set_xlabel("episode")
+        ax.legend(fontsize=6)
+    axes[0].set_ylabel(f"mean R per {window:,} episodes")
+    more = f" (first {MAX_PANELS} of {len(worlds)} worlds)" if len(worlds) > MAX_PANELS else ""
+    fig.suptitle("Learning curves, band: min-max over seeds" + more)
+    fig.tight_layout()
+    files = [_save(fig, out / "fig_curves.png")]
+
+    fig, axes = _grid(len(keys))
+    for ax, key in zip(axes, keys):
+        labels = list(dict.fromkeys(_cell(r.params[key]) for r in recs))
+        for j, lab in enumerate(labels):
+            at = [(r.world, row.get("R_last")) for r, row in zip(recs, rows) if _cell(r.params[key]) == lab]
+            at = [(w, y) for w, y in at if y is not None]
+            colors = [f"C{worlds.index(w) % 10}" for w, _ in at]  # one colour per world
+            ax.scatter(np.full(len(at), j), [y for _, y in at], s=12, alpha=0.6, c=colors)
+            if at:
+                ax.scatter([j], [np.mean([y for _, y in at])], marker="_", s=400, color="black")
+        ax.set_xticks(range(len(labels)), labels, fontsize=7, rotation=30)
+        ax.set_xlabel(key)
+    axes[0].set_ylabel(f"mean R, last {window:,} episodes")
+    fig.suptitle("Final R against each swept key (dots: runs, a colour per world; bar: mean)")
+    fig.tight_layout()
+    files.append(_save(fig, out / "fig_final_R.png"))
+
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, max(3, 0.3 * len(worlds) + 1)))
+    for j, world in enumerate(worlds):
+        sel = [row for r, row in zip(recs, rows) if r.world == world]
+        for k, (key, color) in enumerate((("R_before", "tab:gray"), ("R_last", "tab:green"))):
+            ys = [row[key] for row in sel if row.get(key) is not None]
+            if ys:
+                ax.errorbar(np.mean(ys), j + 0.15 * (k - 0.5), xerr=np.std(ys), fmt="o", color=color, ms=4,
+                            label=("before learning", "last window")[k] if j == 0 else None)  # fmt: skip
+    ax.set_yticks(range(len(worlds)), worlds, fontsize=7)
+    ax.set_xlabel("mean R (± sd over the world's runs)")
+    ax.legend(fontsize=7)
+    ax.set_title("Per world: R before learning and in the last window")
+    fig.tight_layout()
+    files.append(_save(fig, out / "fig_worlds.png"))
+    return files

@@ -1,0 +1,145 @@
+"""``pathplan evaluate``, ``plot`` and ``replay``: score fixed weights, draw a run, read its log."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+
+from pathplan_cli import config
+from pathplan_cli.cli import render
+from pathplan_cli.cli.console import emit_json, note, out, warn
+from pathplan_cli.cli.options import (
+    DEFAULT_EXPERIMENT,
+    DEFAULT_WORLD,
+    ExperimentOpt,
+    JsonOpt,
+    RunArg,
+    SeedOpt,
+    TemperatureOpt,
+    WeightFieldOpt,
+    WeightsOpt,
+    WindowOpt,
+    WorldArg,
+    load,
+)
+from pathplan_cli.cli.outputs import ForceOpt, target
+from pathplan_cli.core.field import flat
+from pathplan_cli.errors import PathplanError
+
+
+def evaluate(
+    world: WorldArg = DEFAULT_WORLD,
+    experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
+    weights: WeightsOpt = None,
+    from_run: Annotated[
+        Path | None, typer.Option("--from", help="Evaluate a run's initial and learned weights.")
+    ] = None,
+    episodes: Annotated[
+        int, typer.Option("--episodes", "-n", min=2, help="Stochastic episodes per weight vector (>= 2).")
+    ] = 10_000,
+    seed: SeedOpt = None,
+    temperature: TemperatureOpt = None,
+    weight_field: WeightFieldOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """The deterministic path and the stochastic policy's statistics for fixed weights."""
+    from pathplan_cli.core.objective import Scene
+    from pathplan_cli.learn import evaluate as ev
+    from pathplan_cli.learn.runner import runner_for
+    from pathplan_cli.runs import rundir
+
+    if from_run is not None:
+        if weights is not None or weight_field is not None:
+            raise PathplanError("--weights and --weight-field exclude --from (the run has its own)")
+        w, e = rundir.load_inputs(from_run)
+        e = config.with_overrides(e, seed=seed, temperature=temperature)
+        wj = rundir.load_weights(from_run)
+        columns = {"initial": wj["initial"], "learned": wj["final"]}
+        if "field" in wj:  # a weight-field run: its learned field (Sect. 4.3)
+            columns["learned"] = flat(wj["field"])
+    else:
+        w, e = load(world, experiment, weights=weights, seed=seed, temperature=temperature, weight_field=weight_field)
+        columns = {"weights": list(e.objective.weights)}
+    from pathplan_cli.core.team import is_team
+
+    if is_team(w, e):  # several robots: the multi-robot metrics (docs/multi-robot.md)
+        from pathplan_cli.cli.team import evaluate_team
+
+        return evaluate_team(w, e, columns.get("learned"), episodes, e.learning.seed, as_json)
+    scene = Scene.build(w, e)
+    runner, why = runner_for(scene, e)
+    if why:
+        note(why)
+    result: dict[str, Any] = {"world": w.name, "temperature": e.policy.temperature, "episodes": episodes}
+    for name, b in columns.items():
+        det = ev.describe(ev.deterministic(scene, e, np.array(b)))
+        sto = ev.stochastic(scene, e, np.array(b), episodes, e.learning.seed, runner=runner)
+        result[name] = {"weights": shown_weights(scene, b), "deterministic": det, "stochastic": sto}
+        if np.ndim(b) == 2:
+            result[name]["field"] = np.reshape(b, (*scene.cells, 3)).tolist()
+    if as_json:
+        emit_json(result)
+        return
+    out.print(render.evaluate_table(result, list(columns)))
+
+
+def shown_weights(scene, b) -> list[float]:
+    """The 3 weights a table shows: ``b``, or a field's start cell's (as ``weights.json``'s ``final``)."""
+    b = np.asarray(b, float)
+    return b.tolist() if b.ndim == 1 else b[scene.cell(scene.start)].tolist()
+
+
+def plot(run_dir: RunArg, window: WindowOpt = 10_000) -> None:
+    """The paper's Figs. 3-6 as PNGs in the run directory, drawn from the log alone."""
+    from pathplan_cli.analysis.plots import plot_run
+    from pathplan_cli.runlog import read_log
+
+    log = read_log(run_dir)
+    for msg in log.notes:
+        warn(msg)
+    for f in plot_run(run_dir, window, log=log):
+        out.print(str(f))
+
+
+def replay(
+    run_dir: RunArg,
+    episode: Annotated[int | None, typer.Option("--episode", "-k", min=0, help="Show this episode in full.")] = None,
+    gif: Annotated[Path | None, typer.Option("--gif", help="Animate the episode (default: the last) to a GIF.")] = None,
+    export_csv: Annotated[Path | None, typer.Option("--export-csv", help="Write per-episode scalars to CSV.")] = None,
+    window: WindowOpt = 10_000,
+    as_json: JsonOpt = False,
+    force: ForceOpt = False,
+) -> None:
+    """Read a run's MCAP log: a summary, one episode, a GIF of it, or a CSV."""
+    from pathplan_cli.analysis import replay as rp
+    from pathplan_cli.runlog import read_log
+    from pathplan_cli.runs.outputs import write_via_tmp
+
+    gif = target(gif, "--gif", ".gif", force)
+    export_csv = target(export_csv, "--export-csv", ".csv", force)
+    log = read_log(run_dir)
+    for msg in log.notes:
+        warn(msg)
+    summ = rp.summary(log, window, points=30)
+    k = episode if episode is not None else (summ["last"] if gif is not None else None)
+    ep = log.episode(k) if k is not None else None
+    if gif is not None:
+        write_via_tmp(gif, lambda tmp: rp.episode_gif(log, k, tmp))
+    if export_csv is not None:
+        write_via_tmp(export_csv, lambda tmp: rp.export_csv(log, tmp))
+    if as_json:
+        emit_json({"summary": summ, "episode": ep})
+        return
+    after = []
+    if gif is not None:
+        after.append(("gif", f"{gif} (episode {k})"))
+    if export_csv is not None:
+        after.append(("csv", str(export_csv)))
+    out.print(render.replay_table(f"replay: {run_dir}", summ, rp.sparkline(summ["curve"], 0.0, 10.0), after))
+    if ep is not None:
+        b = f"{render.vec(np.round(ep['b_before'], 5))} -> {render.vec(np.round(ep['b_after'], 5))}"
+        path = " ".join(render.pt(p) for p in ep["trajectory"])
+        out.print(render.episode_table(f"episode {k}", ep, after=[("b before -> after", b), ("path", path)]))

@@ -1,0 +1,220 @@
+"""``pathplan learn``: a REINFORCE run with a progress bar, stopped cleanly by Ctrl-C or SIGTERM."""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.markup import escape
+
+from pathplan_cli.cli import render
+from pathplan_cli.cli.console import err, out
+from pathplan_cli.cli.options import (
+    DEFAULT_EXPERIMENT,
+    DEFAULT_WORLD,
+    BatchOpt,
+    CheckpointEveryOpt,
+    EpisodesOpt,
+    ExperimentOpt,
+    PathEveryOpt,
+    SeedOpt,
+    TemperatureOpt,
+    WeightFieldOpt,
+    WeightsOpt,
+    WorldArg,
+    load,
+)
+from pathplan_cli.cli.outputs import ForceOpt
+from pathplan_cli.errors import PathplanError
+
+
+class StopFlag:
+    """SIGINT/SIGTERM set a flag; the learning loop stops at the next chunk boundary."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._old: dict[int, Any] = {}
+
+    def __enter__(self) -> StopFlag:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame) -> None:
+        if self.requested:  # a second Ctrl-C: give up at once
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+    def __call__(self) -> bool:
+        return self.requested
+
+
+LiveOpt = Annotated[
+    bool, typer.Option("--live", help="Stream the run to Foxglove over WebSocket as it learns (docs/live.md).")
+]
+HostOpt = Annotated[str, typer.Option("--host", help="Address the --live server binds to.")]
+PortOpt = Annotated[int, typer.Option("--port", min=0, max=65535, help="Port of the --live server (0: any free one).")]
+
+
+def _serve(live: bool, host: str, port: int, world):
+    """The --live server, bound now (a port in use or a bad host is exit 2), or a no-op without --live."""
+    if not live:
+        return contextlib.nullcontext(None)
+    from pathplan_cli.runlog.live import LiveServer
+
+    server = LiveServer(world() if callable(world) else world, host, port)
+    err.print(f"live: {server.url} (Foxglove: Open connection, Foxglove WebSocket)", highlight=False)
+    return server
+
+
+def _progress(quiet: bool):
+    """A bar on stderr that fits 80 columns: learn, bar, %, ep/s, time left, mean R, b."""
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
+
+    return Progress(
+        TextColumn("[bold]learn"),
+        BarColumn(bar_width=14),
+        TaskProgressColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeRemainingColumn(compact=True),
+        TextColumn("R̄ {task.fields[rbar]}  b {task.fields[b]}"),
+        console=err,
+        disable=quiet,
+        redirect_stdout=False,
+        redirect_stderr=False,
+    )
+
+
+def learn(
+    world: WorldArg = DEFAULT_WORLD,
+    experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
+    episodes: EpisodesOpt = None,
+    seed: SeedOpt = None,
+    weights: WeightsOpt = None,
+    temperature: TemperatureOpt = None,
+    batch: BatchOpt = None,
+    weight_field: WeightFieldOpt = None,
+    out_dir: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Run directory (default runs/<time>-<world>).")
+    ] = None,
+    resume: Annotated[Path | None, typer.Option("--resume", help="Continue the run in this directory.")] = None,
+    path_every: PathEveryOpt = 1000,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Do not render the figures at the end.")] = False,
+    checkpoint_every: CheckpointEveryOpt = 50_000,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    force: ForceOpt = False,
+    live: LiveOpt = False,
+    host: HostOpt = "127.0.0.1",
+    port: PortOpt = 8765,
+) -> None:
+    """Learn the weights b_k by REINFORCE (Eq. 16), logging every episode to MCAP."""
+    from pathplan_cli.runs import outputs, training
+    from pathplan_cli.runs.lock import run_lock
+
+    if resume is not None:
+        if weight_field is not None:
+            raise PathplanError("--weight-field cannot be given with --resume: a run keeps the weights it started with")
+        if any(x is not None for x in (seed, weights, temperature, batch, out_dir)) or world != DEFAULT_WORLD:
+            raise PathplanError("--resume takes its world and experiment from the run; only --episodes may change")
+        if not resume.is_dir():
+            raise PathplanError(f"--resume {resume}: not a run directory")
+        from pathplan_cli.runs.rundir import load_inputs
+
+        with run_lock(resume), _serve(live, host, port, lambda: load_inputs(resume)[0]) as server:
+            _learn(resume, episodes, path_every, checkpoint_every, no_plots, quiet, force, resumed=True, live=server)
+        return
+    w, e = load(
+        world,
+        experiment,
+        weights=weights,
+        temperature=temperature,
+        seed=seed,
+        episodes=episodes,
+        batch=batch,
+        weight_field=weight_field,
+    )
+    made = []
+    if out_dir is not None:  # before the probe: a bad --out fails at once
+        outputs.check_new_run_dir(out_dir)
+        made = outputs.make_run_dir(out_dir)
+    disk = next(p for p in [out_dir or Path("runs"), *(out_dir or Path("runs")).absolute().parents] if p.exists())
+    try:
+        est = training.preflight(w, e, path_every, disk, force)
+        server = _serve(live, host, port, w)
+    except PathplanError:
+        outputs.remove_made(made)  # refused: nothing left behind
+        raise
+    with server as live_server:
+        run_dir = training.start(w, e, out_dir)
+        with run_lock(run_dir):
+            args = (run_dir, None, path_every, checkpoint_every, no_plots, quiet, force)
+            _learn(*args, resumed=False, estimated=est, live=live_server)
+
+
+def _learn(
+    run_dir: Path,
+    episodes,
+    path_every,
+    checkpoint_every,
+    no_plots,
+    quiet,
+    force,
+    resumed: bool,
+    estimated=None,
+    live=None,
+) -> None:
+    from pathplan_cli.runs import training
+
+    progress = _progress(quiet)
+    task = progress.add_task("learn", total=None, rate="-", rbar="-", b="-")
+
+    def on_progress(st, total, rate, rbar) -> None:
+        progress.start()  # on the first report: a bad run directory fails before any bar is drawn
+        b = render.fmt_weights(st.b if st.b.ndim == 1 else st.b.mean(axis=0))  # a weight field: its mean
+        progress.update(task, total=total, completed=st.episode, rate=render.fmt_rate(rate), rbar=f"{rbar:.3f}", b=b)
+
+    def on_warning(msg: str) -> None:
+        progress.console.print(f"[bold yellow]warning:[/] {escape(msg)}")
+
+    def on_note(msg: str) -> None:
+        progress.console.print(msg, highlight=False, markup=False, soft_wrap=True)
+
+    with StopFlag() as stop:
+        try:
+            summary = training.train(
+                run_dir,
+                episodes=episodes,
+                path_every=path_every,
+                checkpoint_every=checkpoint_every,
+                force=force,
+                estimated=estimated,
+                on_progress=on_progress,
+                on_batch=None if live is None else live.publish,
+                on_warning=on_warning,
+                on_note=on_note,
+                should_stop=stop,
+            )
+        finally:
+            progress.stop()
+    if resumed and summary.new_episodes == 0 and summary.finished:
+        out.print(
+            f"{run_dir} is finished: {summary.episodes:,} of {summary.total:,} episodes",
+            highlight=False,
+            soft_wrap=True,
+        )
+        return
+    out.print(render.learn_table(run_dir, summary))
+    if not no_plots and summary.new_episodes > 0:
+        from pathplan_cli.analysis.plots import plot_run
+
+        files = plot_run(run_dir)
+        out.print("figures: " + ", ".join(str(f) for f in files))
+    if not summary.finished:
+        raise typer.Exit(130)

@@ -1,0 +1,132 @@
+"""``plan`` and ``evaluate`` on a team world (``robots:``, or interaction terms): docs/multi-robot.md."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from pathplan_cli.cli import render
+from pathplan_cli.cli.console import emit_json, out
+from pathplan_cli.config import Experiment, World
+from pathplan_cli.errors import PathplanError
+
+
+def team_scene(w: World, e: Experiment):
+    from pathplan_cli.core.team import TeamScene
+
+    return TeamScene.build(w, e)
+
+
+def checked(team, e: Experiment, b: np.ndarray, uniforms):
+    """:func:`team_rollout`, refusing weights whose ``E_v`` overflows (as ``learn.evaluate.checked_rollout``)."""
+    from pathplan_cli.core.team import team_rollout
+
+    with np.errstate(all="ignore"):
+        ep = team_rollout(team, b, e.policy.temperature, e.reward, uniforms)
+    if not all(np.isfinite(r.energy).all() and np.isfinite(r.prob).all() for r in ep.robots):
+        raise PathplanError(f"weights b = {vec(b)}: E_v = b·E overflows float64 (--weights or objective.weights)")
+    return ep
+
+
+def weights_of(e: Experiment, learned, robots: int) -> np.ndarray:
+    """The weights to plan with: the initial (3 + m,), or ``learned``, shared (3 + m,) or, with
+    per-robot weights, one row per robot (R, 3 + m)."""
+    b = np.array(e.objective.initial_weights()) if learned is None else np.asarray(learned, float)
+    K = 3 + len(e.objective.interaction_terms())
+    per_robot = e.objective.weight_field is not None and b.shape == (robots, K)
+    if b.shape != (K,) and not per_robot:
+        raise PathplanError(f"weights {b.tolist()}: the team's objective has {K} terms")
+    return b
+
+
+def vec(b) -> str:
+    """Shared weights as ``(a, b, c)``; per-robot weights as their rows, ``; ``-separated."""
+    return "; ".join(render.vec(row) for row in np.atleast_2d(np.asarray(b, float)))
+
+
+def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bool, plot: Path | None, steps: bool):
+    """One team episode, reported per robot and for the team."""
+    if steps:
+        raise PathplanError("--steps: the per-step table is for one robot; use --json for a team's paths")
+    team = team_scene(w, e)
+    b = weights_of(e, learned, team.size)
+    T, s = e.policy.temperature, e.learning.seed
+    uniforms = None if deterministic else np.random.default_rng(s).random(team.draws)
+    ep = checked(team, e, b, uniforms)
+    mode = "deterministic" if deterministic else f"T = {T:g}, seed {s}"
+    if plot is not None:
+        from pathplan_cli.analysis.team_plots import plot_team_episode
+        from pathplan_cli.runs.outputs import write_via_tmp
+
+        write_via_tmp(plot, lambda tmp: plot_team_episode(w, ep, tmp, title=f"{w.name}: b = {vec(b)}, {mode}"))
+    doc = ep.summary()
+    if as_json:
+        doc.update(
+            world=w.name,
+            terms=list(team.term_names),
+            mode="deterministic" if deterministic else "stochastic",
+            temperature=None if deterministic else T,
+            seed=None if deterministic else s,
+        )
+        emit_json(doc)
+        return
+    after = [("plot", str(plot))] if plot is not None else []
+    terms = ", ".join(team.term_names)
+    out.print(
+        render.team_table(
+            f"plan: {w.name} ({team.size} robots) - {mode}", doc, [(f"weights b ({terms})", vec(b))], after
+        )
+    )
+
+
+def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as_json: bool) -> None:
+    """The deterministic team path and the stochastic team's metrics at the initial (and learned) weights."""
+    from pathplan_cli.learn.runner import runner_for
+    from pathplan_cli.learn.team_metrics import describe_team, team_episodes, team_stats
+
+    team = team_scene(w, e)
+    runner, note = runner_for(team, e)
+    if note:
+        out.print(f"[yellow]note:[/] {note}")
+    columns = {"initial": weights_of(e, None, team.size)}
+    if learned is not None:
+        columns["learned"] = weights_of(e, learned, team.size)
+    doc = {
+        "world": w.name,
+        "robots": list(team.names),
+        "terms": list(team.term_names),
+        "episodes": episodes,
+        "seed": seed,
+    }
+    for name, b in columns.items():
+        det = describe_team(checked(team, e, b, None))
+        doc[name] = {"weights": b.tolist(), "deterministic": det,
+                     "stochastic": team_stats(team_episodes(team, e, b, episodes, seed, runner))}  # fmt: skip
+    if as_json:
+        emit_json(doc)
+        return
+    from rich.table import Table
+
+    t = Table(
+        title=f"evaluate: {w.name}, {team.size} robots, {episodes:,} stochastic episodes at T = {e.policy.temperature:g}, seed {seed}"
+    )
+    t.add_column("metric")
+    for name in columns:
+        t.add_column(name, justify="right")
+    t.add_row("weights b", *(vec(doc[n]["weights"]) for n in columns))
+    keys = ["success_rate", "robot_robot_collision_rate", "robot_obstacle_collision_rate", "all_arrived_rate",
+            "makespan", "sum_of_arrival_times", "min_inter_robot_distance", "max_inter_robot_distance", "R"]  # fmt: skip
+    for k in keys:
+        t.add_row(k.replace("_", " "), *(render.fmt(doc[n]["stochastic"][k], 3) for n in columns))
+    for k in ("arrived", "makespan", "robot_robot_collisions", "robot_obstacle_collisions", "min_inter_robot_distance"):
+        t.add_row(
+            f"deterministic: {k.replace('_', ' ')}",
+            *(
+                str(render.fmt(doc[n]["deterministic"][k], 2))
+                if isinstance(doc[n]["deterministic"][k], float)
+                else str(doc[n]["deterministic"][k])
+                for n in columns
+            ),
+        )
+    out.print(t)

@@ -1,0 +1,237 @@
+"""One step of the compiled rollout, mirroring the loop body of :func:`pathplan_cli.core.episode.rollout`.
+
+Reference: ``scene.terms`` and ``energy`` (:mod:`pathplan_cli.core.objective`, Eq. 1-5),
+``boltzmann_weights`` and ``sample`` (:mod:`pathplan_cli.core.policy`, Eq. 7). Here, in
+order: ``E_v`` of all K candidates from the table window (contiguous per column of
+``vx``), its minimum, the *survivors* (``(E_v - min)/T <= EXP_CUT``; the others have
+weight < e^-EXP_CUT and are dropped), their terms and weights, lane-wise sums over
+them, and the inverse-CDF draw among them. Only about a quarter of fig1's
+candidates survive.
+
+Deviations from the reference, all at the level of floating-point rounding:
+
+* ``exp`` is a compiled polynomial (Cody-Waite reduction, degree-13 Taylor by
+  Estrin's scheme, ~2 ulp) that vectorises, on ``d * (1/T)`` rather than
+  ``d / T`` (NumPy's own ``exp`` is not libm's on AVX-512 machines either).
+  Candidates with exponent above ``EXP_CUT`` = 40 get weight 0 without an ``exp``.
+* Sums over candidates (``sum w``, ``sum w E_k``) run in 4 lanes, not in NumPy's
+  order; the inverse-CDF draw walks sums of blocks of 4, then the block.
+
+``E_v`` itself, its minimum and the comparison with ``u * total`` use no
+fast-math and no FMA contraction, and ``E_v`` is formed in the order of
+:func:`~pathplan_cli.core.objective.energy`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from pathplan_cli.fast.structs import LANES
+
+EXP_CUT = 40.0
+"""Candidates with ``(E_v - min E_v)/T > EXP_CUT`` get weight 0 and no ``exp``: their
+weights are < e^-40 = 4e-18 each against the best one's 1, so all K = 709 of
+fig1 together move the sum of weights (>= 1) by < 3e-15 relative."""
+
+_LOG2E = 1.4426950408889634
+_LN2_HI = 6.93147180369123816490e-01  # fdlibm: low 21 bits zero, so n * _LN2_HI is exact
+_LN2_LO = 1.90821492927058770002e-10
+
+
+@njit(cache=True, nogil=True)
+def energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, col_h, col_k0, cvy, Ev):
+    """Eq. (1)-(5) for all K candidates from table cells ``base + c*ny + j`` (column ``c`` of the
+    candidate window, ``j`` in ``[-h_c, h_c]``) into ``Ev`` (K,), in the order of ``objective.energy``."""
+    # Unsigned indices: numba then emits no negative-index wraparound, and the loop vectorises.
+    for c in range(len(col_h)):
+        dx = col_vx[c] - pvx
+        dx2 = dx * dx
+        h = col_h[c]
+        k0 = np.uint64(col_k0[c])
+        cb = np.uint64(base + c * ny - h)
+        for j in range(np.uint64(2 * h + 1)):
+            g = dg_tab[cb + j] - dgr  # Eq. (3)
+            dy = cvy[k0 + j] - pvy
+            # Eq. (1) of Eq. (2) sgn(G) G^2, Eq. (4) |v - v_prev|^2, Eq. (5) tabulated
+            Ev[k0 + j] = (abs(g) * g) * b0 + (dx2 + dy * dy) * b1 + ec_tab[cb + j] * b2
+
+
+@njit(cache=True, nogil=True)
+def lookup(dg_tab, ec_tab, nx, ny, jx, jy, x, y, gx, gy, D_clsn):
+    """(goal distance, E_clsn) at lattice point ``(jx, jy)`` = position ``(x, y)``, on or off the table."""
+    if 0 <= jx < nx and 0 <= jy < ny:
+        return dg_tab[jx * ny + jy], ec_tab[jx * ny + jy]
+    return math.hypot(gx - x, gy - y), D_clsn  # off the table = outside the arena: Dist 0
+
+
+@njit(cache=True, nogil=True)
+def dist_at(dist_tab, nx, ny, jx, jy):
+    """Tabulated ``Dist`` at lattice point ``(jx, jy)``; 0 off the table (outside the arena)."""
+    if 0 <= jx < nx and 0 <= jy < ny:
+        return dist_tab[jx * ny + jy]
+    return 0.0
+
+
+@njit(cache=True, nogil=True)
+def terms_slow(dg_tab, ec_tab, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, b0, b1, b2,
+                cix, ciy, cvx, cvy, Eg, Es, Ec, Ev):  # fmt: skip
+    """Terms and E_v candidate by candidate, for a window that leaves the table."""
+    for k in range(len(cix)):
+        dg, ec = lookup(dg_tab, ec_tab, nx, ny, ix + cix[k], iy + ciy[k], rx + cvx[k], ry + cvy[k], gx, gy, D_clsn)
+        g = dg - dgr
+        dx = cvx[k] - pvx
+        dy = cvy[k] - pvy
+        Eg[k] = abs(g) * g
+        Es[k] = dx * dx + dy * dy
+        Ec[k] = ec
+        Ev[k] = Eg[k] * b0 + Es[k] * b1 + Ec[k] * b2
+
+
+@njit(cache=True, nogil=True)
+def min_lanes(Ev):
+    """``min Ev`` over ``Ev`` padded with +inf to a multiple of LANES (8 independent lanes; exact)."""
+    m0 = m1 = m2 = m3 = m4 = m5 = m6 = m7 = np.inf
+    for o in range(np.uint64(0), np.uint64(len(Ev)), np.uint64(LANES)):
+        e0, e1, e2, e3 = Ev[o], Ev[o + 1], Ev[o + 2], Ev[o + 3]
+        e4, e5, e6, e7 = Ev[o + 4], Ev[o + 5], Ev[o + 6], Ev[o + 7]
+        m0 = e0 if e0 < m0 else m0
+        m1 = e1 if e1 < m1 else m1
+        m2 = e2 if e2 < m2 else m2
+        m3 = e3 if e3 < m3 else m3
+        m4 = e4 if e4 < m4 else m4
+        m5 = e5 if e5 < m5 else m5
+        m6 = e6 if e6 < m6 else m6
+        m7 = e7 if e7 < m7 else m7
+    return min(min(min(m0, m1), min(m2, m3)), min(min(m4, m5), min(m6, m7)))
+
+
+@njit(cache=True, nogil=True)
+def survivors(Ev, K, m, dcut, ks, d):
+    """Indices ``k`` (ascending) with ``d = Ev[k] - m <= dcut`` into ``ks``, their ``d`` into
+    ``d``; returns their number (branch-free: every slot is written, the count decides)."""
+    cnt = np.uint64(0)
+    for k in range(np.uint64(K)):
+        dk = Ev[k] - m
+        ks[cnt] = k
+        d[cnt] = dk
+        cnt += np.uint64(dk <= dcut)
+    return np.int64(cnt)
+
+
+@njit(cache=True, nogil=True)
+def survivor_terms(ks, cnt, fast, dg_tab, ec_tab, base, off, dgr, pvx, pvy, cvx, cvy, Eg, Es, Ec,
+                    cg, cs, cc, d):  # fmt: skip
+    """Terms (cg, cs, cc) of the survivors, compacted; ``d`` padded with +inf.
+
+    ``fast``: recompute the terms from the table window (the same arithmetic as
+    :func:`energy_window`, so the same values); otherwise copy them from Eg, Es, Ec.
+    """
+    if fast:
+        ub = np.uint64(base)
+        for j in range(np.uint64(cnt)):
+            k = ks[j]
+            p = ub + off[k]
+            g = dg_tab[p] - dgr
+            dx = cvx[k] - pvx
+            dy = cvy[k] - pvy
+            cg[j] = abs(g) * g
+            cs[j] = dx * dx + dy * dy
+            cc[j] = ec_tab[p]
+    else:
+        for j in range(np.uint64(cnt)):
+            k = ks[j]
+            cg[j] = Eg[k]
+            cs[j] = Es[k]
+            cc[j] = Ec[k]
+    for j in range(cnt, cnt + 4):  # pad to a whole block of 4 for sums
+        cg[j] = 0.0
+        cs[j] = 0.0
+        cc[j] = 0.0
+        d[j] = np.inf
+
+
+@njit(cache=True, nogil=True)
+def weights(d, inv_T, n, w, wbits, wscale):
+    """Unnormalised Boltzmann weights ``w = exp(-d/T)`` (Eq. 7) for ``d[:n] = E_v - min E_v``,
+    ``d/T`` in ``[0, ~EXP_CUT]``; 0 where ``d`` is inf (padding). ``d * (1/T)`` rather than
+    ``d / T``: at most 1 ulp in the exponent, < 5e-15 relative in ``w``.
+
+    A branch-free exp that vectorises: ``exp(x) = 2^n exp(r)``, ``|r| <= ln2/2``,
+    degree-13 Taylor polynomial (truncation < 5e-18; ~2 ulp in all); ``2^n`` is built from its
+    bits in ``wbits`` (int64) and read back through ``wscale`` (its float64 view).
+    """
+    for k in range(np.uint64(n)):
+        yk = d[k] * inv_T
+        x = -min(yk, 2.0 * EXP_CUT)
+        nf = np.floor(x * _LOG2E + 0.5)
+        r = (x - nf * _LN2_HI) - nf * _LN2_LO
+        # exp(r) = sum_i r^i / i!, i <= 13, by Estrin's scheme (short dependency chains)
+        r2 = r * r
+        r4 = r2 * r2
+        q0 = (1.0 + r) + (1.0 / 2.0 + r * (1.0 / 6.0)) * r2
+        q1 = (1.0 / 24.0 + r * (1.0 / 120.0)) + (1.0 / 720.0 + r * (1.0 / 5040.0)) * r2
+        q2 = (1.0 / 40320.0 + r * (1.0 / 362880.0)) + (1.0 / 3628800.0 + r * (1.0 / 39916800.0)) * r2
+        q3 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0)
+        p = (q0 + q1 * r4) + (q2 + q3 * r4) * (r4 * r4)
+        wbits[k] = (np.int64(nf) + 1023) << 52
+        w[k] = p if yk <= 2.0 * EXP_CUT else 0.0
+    for k in range(np.uint64(n)):
+        w[k] *= wscale[k]
+
+
+@njit(cache=True, nogil=True)
+def sums(w, cg, cs, cc, nb, blk):
+    """4-lane sums over ``4 * nb`` compacted survivors (padding has w = 0, terms 0).
+
+    Fills ``blk[:nb]`` with the sums of blocks of 4; returns
+    ``(sum w, sum w Eg, sum w Es, sum w Ec)``.
+    """
+    a0 = a1 = a2 = a3 = 0.0
+    g0 = g1 = g2 = g3 = 0.0
+    s0 = s1 = s2 = s3 = 0.0
+    c0 = c1 = c2 = c3 = 0.0
+    for i in range(np.uint64(nb)):
+        o = np.uint64(4) * i
+        w0, w1, w2, w3 = w[o], w[o + 1], w[o + 2], w[o + 3]
+        a0 += w0
+        a1 += w1
+        a2 += w2
+        a3 += w3
+        g0 += w0 * cg[o]
+        g1 += w1 * cg[o + 1]
+        g2 += w2 * cg[o + 2]
+        g3 += w3 * cg[o + 3]
+        s0 += w0 * cs[o]
+        s1 += w1 * cs[o + 1]
+        s2 += w2 * cs[o + 2]
+        s3 += w3 * cs[o + 3]
+        c0 += w0 * cc[o]
+        c1 += w1 * cc[o + 1]
+        c2 += w2 * cc[o + 2]
+        c3 += w3 * cc[o + 3]
+        blk[i] = (w0 + w1) + (w2 + w3)
+    return (a0 + a1) + (a2 + a3), (g0 + g1) + (g2 + g3), (s0 + s1) + (s2 + s3), (c0 + c1) + (c2 + c3)
+
+
+@njit(cache=True, nogil=True)
+def draw(w, blk, nb, n, target):
+    """Inverse-CDF draw (``policy.sample``) among ``n`` compacted weights: the first ``j``
+    whose cumulative weight exceeds ``target = u * total``, walking block sums, then the block."""
+    c = 0.0
+    for i in range(nb):
+        nxt = c + blk[i]
+        if nxt > target or i == nb - 1:
+            last = -1
+            for j in range(4 * i, min(4 * i + 4, n)):
+                if w[j] > 0.0:
+                    c += w[j]
+                    last = j
+                    if c > target:
+                        return j
+            if last >= 0:
+                return last  # rounding: the block sum exceeded target, the running sum did not
+        c = nxt
+    return n - 1

@@ -1,0 +1,288 @@
+"""Reading a run's log: :func:`read_log` -> :class:`LogData` (docs/log-schema.md).
+
+Files are read in the order they were written; each through its index when it
+has one (a damaged chunk is skipped, the others kept) and streamed up to its
+last complete chunk when it has none (a killed writer), see
+:mod:`pathplan_cli.runlog.chunks`. ``LogData.notes`` says what was recovered from
+which file. The scalars of every ``/episode`` message are decoded in bulk
+(:mod:`pathplan_cli.runlog.decode`); a full episode is read again on demand.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pathplan_cli.config import Experiment, World, parse
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.runlog import decode
+from pathplan_cli.runlog.chunks import Scan, chunks, messages, why
+from pathplan_cli.runlog.files import FILE_GLOB, TOPIC_CONFIG, TOPIC_EPISODE, TOPIC_PROGRESS, log_files, log_time
+
+_FIELDS = tuple(n for n in decode.SCALARS.names if n != "file")
+"""The per-episode arrays of :class:`LogData`."""
+
+
+@dataclass
+class LogData:
+    """A run's log as arrays, one row per episode, sorted by episode index, without duplicates.
+
+    index, steps, arrived, arrival_time (-1 on timeout), n_collisions: (n,) ints/bools;
+    min_clearance [world units], R, R_time, R_dist: (n,) floats; b_before, b_after,
+    eligibility: (n, 3) in the order (goal, smth, clsn). files: the MCAP files read;
+    notes: what the reader had to recover or skip (empty for a clean log);
+    wall_duration: seconds of writing, summed over files (None if unknown).
+    """
+
+    run_dir: Path
+    files: list[Path]
+    world: World
+    experiment: Experiment
+    config: dict[str, Any]
+    index: np.ndarray
+    steps: np.ndarray
+    arrived: np.ndarray
+    arrival_time: np.ndarray
+    n_collisions: np.ndarray
+    min_clearance: np.ndarray
+    R: np.ndarray
+    R_time: np.ndarray
+    R_dist: np.ndarray
+    b_before: np.ndarray
+    b_after: np.ndarray
+    eligibility: np.ndarray
+    notes: list[str] = field(default_factory=list)
+    wall_duration: float | None = None
+    progress: list[dict] = field(default_factory=list)
+    _file_of: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    @property
+    def episodes(self) -> int:
+        return len(self.index)
+
+    def episode(self, k: int) -> dict:
+        """Episode ``k`` in full, in the shape of ``EpisodeBatch.episode``; PathplanError if absent."""
+        pos = int(np.searchsorted(self.index, k))
+        if pos >= len(self.index) or self.index[pos] != k:
+            lo, hi = (int(self.index[0]), int(self.index[-1])) if len(self.index) else (0, -1)
+            raise PathplanError(
+                f"{self.run_dir}: episode {k} is not in the log (episodes {lo}..{hi}, {len(self)} logged)"
+            )
+        f = self.files[int(self._file_of[pos])]
+        data = _find_episode(f, int(k))
+        if data is None:
+            raise PathplanError(f"{f}: episode {k} could not be read again (file changed since it was scanned?)")
+        return decode.message_to_dict(decode.parse(data))
+
+
+# ------------------------------------------------------------------- one file
+def _scan_file(path: Path, fid: int) -> tuple[Scan, np.ndarray]:
+    """Every ``/episode`` scalar row of one file, plus its config, progress and state.
+    If the index led to damaged chunks, a streaming pass is tried too; the better one wins."""
+    scan, rows = _scan_pass(path, fid, True)
+    if scan.indexed and scan.damaged_chunks:
+        scan2, rows2 = _scan_pass(path, fid, False)
+        if len(rows2) > len(rows):
+            return scan2, rows2
+    return scan, rows
+
+
+def _scan_pass(path: Path, fid: int, use_index: bool) -> tuple[Scan, np.ndarray]:
+    scan = Scan(path)
+    parts = []
+    channels: dict[int, str] = {}
+    try:
+        with open(path, "rb") as fh:
+            for chunk in chunks(fh, scan, channels, use_index):
+                try:
+                    msgs = messages(chunk, channels)
+                except Exception as err:  # noqa: BLE001 - a damaged chunk
+                    scan.damaged(err)
+                    if not scan.indexed:
+                        break  # streaming: what follows a damaged chunk cannot be trusted
+                    continue
+                datas = []
+                for topic, _t, data in msgs:
+                    if topic == TOPIC_EPISODE:
+                        datas.append(data)
+                    elif topic == TOPIC_CONFIG and scan.config is None:
+                        scan.config = _json(data)
+                    elif topic == TOPIC_PROGRESS and (p := _json(data)) is not None:
+                        scan.progress.append(p)
+                if datas:
+                    rows, bad = decode.rows_fast(datas, fid)
+                    scan.bad_messages += bad
+                    parts.append(rows)
+    except OSError as err:
+        scan.error = why(err)
+    return scan, np.concatenate(parts) if parts else np.zeros(0, decode.SCALARS)
+
+
+def _json(data: bytes) -> dict | None:
+    try:
+        d = json.loads(data)
+    except ValueError:
+        return None
+    return d if isinstance(d, dict) else None
+
+
+def _find_episode(path: Path, k: int) -> bytes | None:
+    """Wire bytes of episode ``k`` from one file; only chunks whose time range holds it are
+    opened. Located through the index, else (no index, or a damaged one) by streaming."""
+    return _find_in(path, k, True) or _find_in(path, k, False)
+
+
+def _find_in(path: Path, k: int, use_index: bool) -> bytes | None:
+    t = log_time(k)
+    channels: dict[int, str] = {}
+    try:
+        with open(path, "rb") as fh:
+            for chunk in chunks(fh, Scan(path), channels, use_index):
+                if TOPIC_EPISODE in channels.values() and not (chunk.message_start_time <= t <= chunk.message_end_time):
+                    continue  # (a streamed file declares its channels inside its first chunk)
+                try:
+                    for topic, tm, data in messages(chunk, channels):
+                        if topic == TOPIC_EPISODE and tm == t and decode.parse(data).index == k:
+                            return data
+                except Exception:  # noqa: BLE001 - damaged chunk: look in the next one
+                    continue
+    except OSError:
+        return None
+    return None
+
+
+def _config_of(scan: Scan) -> dict | None:
+    if scan.config and "world" in scan.config and "experiment" in scan.config:
+        return scan.config
+    md = scan.metadata
+    if md and "world" in md and "experiment" in md:
+        try:
+            return {
+                "world": json.loads(md["world"]),
+                "experiment": json.loads(md["experiment"]),
+                "format": md.get("format"),
+                "pathplan_version": md.get("pathplan_version"),
+            }
+        except ValueError:
+            return None
+    return None
+
+
+def _ranges(idx: np.ndarray) -> str:
+    """``[0,1,2,5,6]`` -> ``"0..2, 5..6"`` (at most a few ranges)."""
+    if len(idx) == 0:
+        return "none"
+    breaks = np.flatnonzero(np.diff(idx) != 1)
+    starts = np.r_[idx[0], idx[breaks + 1]]
+    ends = np.r_[idx[breaks], idx[-1]]
+    parts = [f"{a}..{b}" if a != b else f"{a}" for a, b in zip(starts.tolist(), ends.tolist())]
+    return ", ".join(parts[:5]) + (f", ... ({len(parts)} ranges)" if len(parts) > 5 else "")
+
+
+def _file_notes(f: Path, scan: Scan, rows: np.ndarray) -> list[str]:
+    """What was recovered from one file, if anything was amiss."""
+    notes = []
+    span = f"episodes {_ranges(np.unique(rows['index']))}" if len(rows) else "no episodes"
+    if scan.indexed:
+        if scan.damaged_chunks:
+            notes.append(
+                f"{f.name}: {scan.damaged_chunks} damaged chunk(s) skipped [{scan.error}]; "
+                f"recovered {len(rows)} episodes ({span})"
+            )
+        elif scan.expected is not None and scan.expected != len(rows) + scan.bad_messages:
+            notes.append(f"{f.name}: its index lists {scan.expected} episodes but {len(rows)} were read")
+    elif scan.complete and scan.error is None:
+        notes.append(f"{f.name}: its index is unusable; read from the start: recovered {len(rows)} episodes ({span})")
+    else:
+        what = "damaged at its end" if scan.complete else "incomplete (writer interrupted, or a damaged chunk)"
+        notes.append(
+            f"{f.name}: {what}: recovered {len(rows)} episodes ({span}) "
+            f"up to the last complete chunk [{scan.error or 'no footer'}]"
+        )
+    if scan.bad_messages:
+        notes.append(f"{f.name}: skipped {scan.bad_messages} undecodable /episode messages")
+    return notes
+
+
+# --------------------------------------------------------------------- the run
+def read_log(run_dir: str | Path) -> LogData:
+    """Read every log file of ``run_dir`` (or one ``.mcap`` file) as one log.
+
+    Files are read in the order they were written; an episode logged twice (a
+    resume that overlapped) keeps its later copy. A file cut short (a killed
+    writer) is read up to its last complete chunk; ``notes`` says how many
+    episodes were recovered and from which file. Raises PathplanError when
+    there is no log, or nothing in it can be read.
+    """
+    run_dir = Path(run_dir)
+    files = log_files(run_dir)
+    if not files:
+        raise PathplanError(f"{run_dir}: no log here (expected {FILE_GLOB} files written by `pathplan learn`)")
+    notes: list[str] = []
+    parts, scans = [], []
+    cfg: dict | None = None
+    cfg_file: Path | None = None
+    for fid, f in enumerate(files):
+        scan, rows = _scan_file(f, fid)
+        scans.append(scan)
+        parts.append(rows)
+        notes += _file_notes(f, scan, rows)
+        c = _config_of(scan)
+        if c is not None:
+            if cfg is None:
+                cfg, cfg_file = c, f
+            elif c.get("world") != cfg.get("world"):
+                notes.append(f"{f.name}: its world differs from {cfg_file.name}'s; using {cfg_file.name}'s")
+    if cfg is None:
+        raise PathplanError(
+            f"{run_dir}: nothing recoverable: no file names its world and experiment "
+            f"({'; '.join(n for n in notes) or 'empty log'})"
+        )
+    try:
+        world = parse(World, cfg["world"], f"{cfg_file} (/config world)")
+        experiment = parse(Experiment, cfg["experiment"], f"{cfg_file} (/config experiment)")
+    except PathplanError as err:
+        raise PathplanError(f"{cfg_file}: the logged world or experiment is not valid: {err}") from None
+
+    rows = np.concatenate(parts)
+    if len(rows):
+        rev = rows["index"][::-1]
+        _, first_rev = np.unique(rev, return_index=True)  # sorted by index; last copy wins
+        keep = len(rows) - 1 - first_rev
+        dup = len(rows) - len(keep)
+        if dup:
+            notes.append(f"{dup} episodes were logged more than once (a resumed run); kept the later copy")
+        rows = rows[keep]
+        idx = rows["index"]
+        if idx[-1] - idx[0] + 1 != len(idx):
+            missing = np.setdiff1d(np.arange(idx[0], idx[-1] + 1), idx)
+            notes.append(f"{len(missing)} episodes missing from the log: {_ranges(missing)}")
+    elif not any(s.error for s in scans):
+        notes.append("the log holds no episodes")
+
+    wall, known = 0.0, False
+    for s in scans:
+        t0 = (s.config or {}).get("wall_time")
+        ts = [p.get("wall_time") for p in s.progress if isinstance(p.get("wall_time"), (int, float))]
+        if isinstance(t0, (int, float)) and ts:
+            wall += max(ts) - t0
+            known = True
+    return LogData(
+        run_dir=run_dir,
+        files=files,
+        world=world,
+        experiment=experiment,
+        config=cfg,
+        **{name: rows[name].copy() for name in _FIELDS},
+        notes=notes,
+        wall_duration=wall if known else None,
+        progress=[p for s in scans for p in s.progress],
+        _file_of=rows["file"].copy(),
+    )

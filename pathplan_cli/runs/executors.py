@@ -1,0 +1,218 @@
+"""Where a sweep's jobs run: in this process, on a local process pool, or as Ray tasks.
+
+Every executor calls ``fn(job, report, stop)`` once per job, where
+``report(episode, total)`` tells the driver how far the job is and ``stop()``
+says whether the driver asked every job to end at its next chunk. The driver
+gets ``on_progress(i, episode, total)`` and ``on_done(i, result, error)``
+(``error`` is a string when the job's process or task itself died), and polls
+``should_stop`` a few times a second. ``fn`` must be a module-level function,
+so that a process pool or Ray can ship it by reference.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue as queue_mod
+import signal
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
+
+from pathplan_cli.errors import PathplanError
+
+Report = Callable[[int, int], None]
+JobFn = Callable[[Any, Report, Callable[[], bool]], Any]
+OnProgress = Callable[[int, int, int], None]
+OnDone = Callable[[int, Any, "str | None"], None]
+POLL = 0.25
+"""Seconds between the driver's looks at progress and at its stop request."""
+
+
+def _quiet_sigint() -> None:
+    """Workers leave Ctrl-C to the driver, which stops them at their next chunk."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread (some Ray workers): nothing to do
+        pass
+
+
+def _never() -> bool:
+    return False
+
+
+class InProcess:
+    """One job after another in this process (``--workers 1``)."""
+
+    name = "local"
+    workers = 1
+
+    def run(self, fn: JobFn, jobs: list, on_progress: OnProgress, on_done: OnDone, should_stop=_never) -> None:
+        for i, job in enumerate(jobs):
+            if should_stop():
+                return
+            on_done(i, fn(job, lambda ep, total, i=i: on_progress(i, ep, total), should_stop), None)
+
+
+# ---------------------------------------------------------------- process pool
+_channel: tuple[Any, Any] | None = None  # (progress queue, stop event) in a pool worker
+
+
+def _init_worker(progress: Any, stop: Any) -> None:
+    global _channel
+    _quiet_sigint()
+    _channel = (progress, stop)
+
+
+def _pool_task(fn: JobFn, i: int, job: Any) -> Any:
+    progress, stop = _channel  # type: ignore[misc]
+    return fn(job, lambda ep, total: progress.put((i, ep, total)), stop.is_set)
+
+
+def _drain(q: Any, on_progress: OnProgress) -> None:
+    while True:
+        try:
+            on_progress(*q.get_nowait())
+        except queue_mod.Empty:
+            return
+
+
+class LocalPool:
+    """A pool of ``workers`` processes on this machine (fresh interpreters: spawn)."""
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None) -> None:
+        if workers is not None and workers < 1:
+            raise PathplanError(f"--workers: must be at least 1, got {workers}")
+        self.workers = workers or os.cpu_count() or 1
+
+    def run(self, fn: JobFn, jobs: list, on_progress: OnProgress, on_done: OnDone, should_stop=_never) -> None:
+        if not jobs:
+            return
+        ctx = mp.get_context("spawn")
+        progress, stop = ctx.Queue(), ctx.Event()
+        n = min(self.workers, len(jobs))
+        with ProcessPoolExecutor(n, mp_context=ctx, initializer=_init_worker, initargs=(progress, stop)) as pool:
+            pending = {pool.submit(_pool_task, fn, i, job): i for i, job in enumerate(jobs)}
+            try:
+                while pending:
+                    done, _ = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
+                    _drain(progress, on_progress)
+                    for f in done:
+                        i = pending.pop(f)
+                        if f.cancelled():
+                            continue
+                        exc = f.exception()
+                        on_done(i, None if exc else f.result(), f"{type(exc).__name__}: {exc}" if exc else None)
+                    if should_stop() and not stop.is_set():
+                        stop.set()
+                        for f in list(pending):
+                            if f.cancel():  # not started: nothing to keep
+                                pending.pop(f)
+            finally:
+                stop.set()  # a second Ctrl-C or an error here: the workers still stop at their next chunk
+            _drain(progress, on_progress)
+
+
+# ------------------------------------------------------------------------ Ray
+def ray_available() -> bool:
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class _Board:
+    """A Ray actor between the driver and the tasks: progress in, the stop request out."""
+
+    def __init__(self) -> None:
+        self.updates: list[tuple[int, int, int]] = []
+        self.stopped = False
+
+    def report(self, i: int, episode: int, total: int) -> bool:
+        self.updates.append((i, episode, total))
+        return self.stopped
+
+    def stop(self) -> None:
+        self.stopped = True
+
+    def is_stopped(self) -> bool:
+        return self.stopped
+
+    def drain(self) -> list[tuple[int, int, int]]:
+        out, self.updates = self.updates, []
+        return out
+
+
+def _ray_task(fn: JobFn, i: int, job: Any, board: Any) -> Any:
+    import ray
+
+    _quiet_sigint()
+    stopped = [ray.get(board.is_stopped.remote())]  # a task started after Ctrl-C runs no chunk
+
+    def report(ep: int, total: int) -> None:  # one round trip per chunk: progress in, stop flag out
+        stopped[0] = ray.get(board.report.remote(i, ep, total))
+
+    return fn(job, report, lambda: stopped[0])
+
+
+class RayExecutor:
+    """Each job a Ray task: on a local Ray started here (``workers`` CPUs) or on the cluster at ``address``.
+
+    At most ``workers`` tasks are in flight (default: the cores here, or the
+    cluster's CPUs): Ray lends a task's CPU to another while it waits in
+    ``ray.get``, which each task does once per chunk, so the driver keeps the
+    count. The tasks write their run directories at the paths they are given,
+    so on a cluster of several nodes ``--out`` must be storage every node mounts
+    at the same path (docs/sweep.md); the driver checks that it sees each result.
+    """
+
+    name = "ray"
+
+    def __init__(self, workers: int | None = None, address: str | None = None) -> None:
+        if not ray_available():
+            raise PathplanError("Ray is not installed: pip install 'pathplan[ray]'")
+        if workers is not None and workers < 1:
+            raise PathplanError(f"--workers: must be at least 1, got {workers}")
+        self.address = address
+        self.workers = workers or (None if address else os.cpu_count() or 1)
+
+    def run(self, fn: JobFn, jobs: list, on_progress: OnProgress, on_done: OnDone, should_stop=_never) -> None:
+        import ray
+
+        if not jobs:
+            return
+        started = not ray.is_initialized()
+        if started:
+            kw: dict[str, Any] = {"address": self.address} if self.address else {"num_cpus": self.workers}
+            ray.init(**kw, include_dashboard=False, log_to_driver=False, configure_logging=False)
+        limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        try:
+            board = ray.remote(_Board).remote()
+            task = ray.remote(num_cpus=1, max_retries=0)(_ray_task)
+            waiting, refs, stopping = list(enumerate(jobs)), {}, False
+            try:
+                while refs or (waiting and not stopping):
+                    while waiting and not stopping and len(refs) < limit:
+                        i, job = waiting.pop(0)
+                        refs[task.remote(fn, i, job, board)] = i
+                    done, _ = ray.wait(list(refs), num_returns=1, timeout=POLL)
+                    for u in ray.get(board.drain.remote()):
+                        on_progress(*u)
+                    for ref in done:
+                        i = refs.pop(ref)
+                        try:
+                            on_done(i, ray.get(ref), None)
+                        except ray.exceptions.RayError as exc:
+                            on_done(i, None, f"{type(exc).__name__}: {exc}")
+                    if should_stop() and not stopping:
+                        stopping = True  # the tasks in flight stop at their next chunk; no new ones start
+                        ray.get(board.stop.remote())
+            finally:
+                if refs:
+                    board.stop.remote()
+        finally:
+            if started:
+                ray.shutdown()
