@@ -87,10 +87,10 @@ def once(mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
         steps_of = lambda batch: int(batch.steps[: batch.n].sum())  # noqa: E731
     else:
         from pathplan_cli.core.team import TeamScene
-        from pathplan_cli.fast import TeamRunner
+        from pathplan_cli.fast import make_runner
 
         scene = TeamScene.build(world, exp)
-        runner = TeamRunner(scene)
+        runner = make_runner(scene)
         K = len(scene.candidates)
         steps_of = lambda batch: int(batch.robot_steps[: batch.n].sum())  # noqa: E731
     buf = scene.new_batch(episodes) if hasattr(scene, "new_batch") else None

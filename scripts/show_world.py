@@ -18,8 +18,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from pathplan_cli.config import load_experiment, load_world, obstacle_outlines  # noqa: E402
-from pathplan_cli.core.episode import rollout  # noqa: E402
 from pathplan_cli.core.objective import Scene  # noqa: E402
+from pathplan_cli.core.team import rollout  # noqa: E402
 from pathplan_cli.learn.evaluate import deterministic  # noqa: E402
 
 

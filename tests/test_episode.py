@@ -11,9 +11,9 @@ from conftest import make_world
 
 from pathplan_cli import config
 from pathplan_cli.config import Experiment, Reward
-from pathplan_cli.core.episode import rollout
 from pathplan_cli.core.objective import Scene, energy
 from pathplan_cli.core.policy import boltzmann_weights, sample
+from pathplan_cli.core.team import rollout
 
 GOAL_ONLY = np.array([1.0, 0.0, 0.0])  # b = (1, 0, 0): walk straight at the goal
 

@@ -13,6 +13,7 @@ import pytest
 from pathplan_cli import config
 from pathplan_cli.config import World
 from pathplan_cli.core.objective import Scene
+from pathplan_cli.core.team import TeamScene, team_rollout
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.fast import make_runner
 from pathplan_cli.learn.evaluate import deterministic
@@ -91,8 +92,24 @@ def test_overflowing_weights_are_refused_like_the_reference():
         make_runner(scene, EXP).deterministic(EXP, [[1.0, 1.0, 1.0], [1e308, 1e308, 1e308]])
 
 
-def test_a_weight_field_scene_is_refused():
+def test_argmin_on_a_weight_field_and_on_teams_is_the_reference_path():
+    # the argmin is a mode of the one loop: per-cell rows on a field, and every robot of a team
     exp = config.with_overrides(EXP, weight_field={"cells": [2, 2]})
-    scene = Scene.build(_world("small"), exp)
-    with pytest.raises(PathplanError, match="global weights"):
-        make_runner(scene, exp).deterministic(exp, [1.0, 1.0, 1.0])
+    scene = Scene.build(_world("fig1"), exp)
+    field = np.random.default_rng(5).uniform([0.5, 0.0, 0.5], [3.0, 2.0, 3.0], size=(2, 4, 3))
+    batch = make_runner(scene, exp).deterministic(exp, field)
+    for i, b in enumerate(field):
+        _assert_same_path(batch, i, deterministic(scene, exp, b))
+    assert len(set(batch.steps[:2].tolist())) > 1 or not np.array_equal(batch.positions[0], batch.positions[1])
+    team_exp = config.load_experiment(REPO / "experiments" / "team.yaml")
+    for name in ("team_swap", "team_crossing"):
+        team = TeamScene.build(config.load_world(name), team_exp)
+        b = np.array(team_exp.objective.initial_weights())
+        got = make_runner(team, team_exp).deterministic(team_exp, b)
+        ref = team_rollout(team, b, team_exp.policy.temperature, team_exp.reward)
+        for r, ep in enumerate(ref.robots):
+            n = ep.steps
+            assert got.robot_steps[0, r] == n and got.robot_arrived[0, r] == ep.arrived
+            assert np.array_equal(got.robot_positions[0, r, : n + 1], ep.positions)
+            assert got.robot_R[0, r] == pytest.approx(ep.R, rel=1e-12)
+        assert got.R[0] == pytest.approx(ref.R, rel=1e-12)

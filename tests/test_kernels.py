@@ -18,8 +18,8 @@ from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.records import EpisodeBatch
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.fast import make_runner, step
-from pathplan_cli.fast.chunk import learn_chunk
 from pathplan_cli.fast.geometry import segment_clearance
+from pathplan_cli.fast.loop import episodes
 from pathplan_cli.learn.reinforce import LearnerState, reference_chunk
 
 REPO = Path(__file__).resolve().parent.parent
@@ -205,7 +205,9 @@ def test_segment_clearance_matches_geometry():
     a = np.round(rng.uniform(-2, 62, (3000, 2)))
     b = a + np.round(rng.uniform(-8, 8, (3000, 2)))
     want = geo.segment_clearance(a, b)
-    got = np.array([segment_clearance(*p, *q, *r.world[:7]) for p, q in zip(a, b, strict=True)])
+    ar = r.arena
+    obstacles = (ar.W, ar.H, r.robots.rho[0], ar.poly_x, ar.poly_y, ar.poly_off, ar.circles)
+    got = np.array([segment_clearance(*p, *q, *obstacles) for p, q in zip(a, b, strict=True)])
     np.testing.assert_array_equal(got == 0, want == 0)  # collisions: exactly
     np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
     assert (want == 0).sum() > 100 and (want > 0).sum() > 100
@@ -235,8 +237,8 @@ def test_untabulable_worlds_raise_a_clear_error():
 
 
 def test_kernel_is_cached_and_releases_the_gil():
-    assert learn_chunk.targetoptions.get("nogil") is True
-    assert learn_chunk._cache.__class__.__name__ != "NullCache"
+    assert episodes.targetoptions.get("nogil") is True
+    assert episodes._cache.__class__.__name__ != "NullCache"
 
 
 @pytest.mark.parametrize("seed", [0, 1])

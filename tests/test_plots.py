@@ -12,8 +12,8 @@ from test_log import experiment, small_world, synthetic_batch, write_synthetic
 
 from pathplan_cli.analysis.plots import DPI, FIGSIZE, plot_episode, plot_rewards, plot_run
 from pathplan_cli.analysis.replay import episode_gif, export_csv, sparkline, summary
-from pathplan_cli.core.episode import rollout
 from pathplan_cli.core.objective import Scene
+from pathplan_cli.core.team import rollout
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn import reinforce as learn
 from pathplan_cli.runlog import RunLog, log_files, read_log

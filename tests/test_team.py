@@ -10,13 +10,11 @@ from runs_helpers import SMALL, invoke, refused
 
 from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse
 from pathplan_cli.config.limits import MAX_ROBOTS
-from pathplan_cli.core.episode import rollout
 from pathplan_cli.core.interaction import attraction_term, closest_approach, repulsion_term
 from pathplan_cli.core.objective import Scene
-from pathplan_cli.core.team import TeamScene, team_rollout
+from pathplan_cli.core.team import TeamScene, rollout, team_rollout
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn.reinforce import LearnerState, reference_chunk, run
-from pathplan_cli.learn.team import team_chunk
 
 ARENA = {"arena": {"width": 40, "height": 10}, "candidates": {"v_max": 3, "step": 1}, "max_steps": 20}
 
@@ -234,7 +232,7 @@ def test_a_team_of_one_learns_the_classic_weights_bit_for_bit(small):
     classic, team = Scene.build(small, exp), TeamScene.build(one_robot_team(small), exp)
     a = run(classic, exp, LearnerState.start(exp), 300, runner=reference_chunk, chunk=128)
     rows = []
-    t = run(team, exp, LearnerState.start(exp), 300, runner=team_chunk, chunk=128,
+    t = run(team, exp, LearnerState.start(exp), 300, runner=reference_chunk, chunk=128,
             on_chunk=lambda batch, s: rows.append(batch.copy()))  # fmt: skip
     assert a.b.tobytes() == t.b.tobytes() and a.rng.random() == t.rng.random()
     assert rows[-1].robot_R[:, 0].tolist() == rows[-1].R.tolist()

@@ -11,10 +11,9 @@ from runs_helpers import SMALL
 from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.team import TeamScene
-from pathplan_cli.fast import TeamRunner, make_runner
-from pathplan_cli.learn.reinforce import LearnerState, run
+from pathplan_cli.fast import ChunkRunner, make_runner
+from pathplan_cli.learn.reinforce import LearnerState, reference_chunk, run
 from pathplan_cli.learn.runner import runner_for
-from pathplan_cli.learn.team import team_chunk
 
 EXACT = ("steps", "robot_steps", "robot_arrived", "robot_collided", "pair_collided", "collided", "arrived")
 CLOSE = ("R", "R_time", "R_dist", "robot_R", "robot_min_clearance", "min_robot_distance", "min_clearance",
@@ -23,7 +22,7 @@ CLOSE = ("R", "R_time", "R_dist", "robot_R", "robot_min_clearance", "min_robot_d
 
 def both(team: TeamScene, exp: Experiment, n: int, chunk: int = 40):
     out = {}
-    for name, runner in (("reference", team_chunk), ("compiled", TeamRunner(team))):
+    for name, runner in (("reference", reference_chunk), ("compiled", make_runner(team))):
         rows: list = []
         state = run(team, exp, LearnerState.start(exp), n, runner=runner, chunk=chunk,
                     on_chunk=lambda batch, _s, rows=rows: rows.append(batch.copy()))  # fmt: skip
@@ -83,7 +82,7 @@ def test_a_team_of_one_in_the_compiled_loop_is_the_one_robot_kernel_bit_for_bit(
     rows_a, rows_b = [], []
     a = run(scene, exp, LearnerState.start(exp), 500, runner=make_runner(scene), chunk=128,
             on_chunk=lambda batch, _s: rows_a.append(batch.copy()))  # fmt: skip
-    b = run(team, exp, LearnerState.start(exp), 500, runner=TeamRunner(team), chunk=128,
+    b = run(team, exp, LearnerState.start(exp), 500, runner=make_runner(team), chunk=128,
             on_chunk=lambda batch, _s: rows_b.append(batch.copy()))  # fmt: skip
     assert a.b.tobytes() == b.b.tobytes()
     for x, y in zip(rows_a, rows_b, strict=True):
@@ -94,8 +93,8 @@ def test_a_team_of_one_in_the_compiled_loop_is_the_one_robot_kernel_bit_for_bit(
 def test_runner_for_gives_a_team_the_compiled_loop_or_says_why_not():
     exp = load_experiment("experiments/team.yaml")
     runner, note = runner_for(TeamScene.build(load_world("team_swap"), exp), exp)
-    assert isinstance(runner, TeamRunner) and note is None
+    assert isinstance(runner, ChunkRunner) and note is None
     data = load_world("team_swap").model_dump(mode="json")
     data["robots"][1]["start"] = [74.3, 17]
     runner, note = runner_for(TeamScene.build(parse(World, data, "w"), exp), exp)
-    assert runner is team_chunk and "robot west" in note and "74.3" in note
+    assert runner is reference_chunk and "robot west" in note and "74.3" in note

@@ -14,9 +14,8 @@ from runs_helpers import invoke, refused
 
 from pathplan_cli.config import Experiment, load_experiment, load_world, parse
 from pathplan_cli.core.team import TeamScene, team_rollout
-from pathplan_cli.fast import TeamRunner
-from pathplan_cli.learn.reinforce import LearnerState, run
-from pathplan_cli.learn.team import team_chunk
+from pathplan_cli.fast import make_runner
+from pathplan_cli.learn.reinforce import LearnerState, reference_chunk, run
 from pathplan_cli.runlog import read_log
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,7 +80,7 @@ CLOSE = ("R", "robot_R", "robot_min_clearance", "min_robot_distance", "eligibili
 
 def learn_both(team: TeamScene, exp: Experiment, n: int, chunk: int = 40):
     out = []
-    for runner in (team_chunk, TeamRunner(team)):
+    for runner in (reference_chunk, make_runner(team)):
         rows: list = []
         state = run(team, exp, LearnerState.start(exp, team.size), n, runner=runner, chunk=chunk,
                     on_chunk=lambda batch, _s, rows=rows: rows.append(batch.copy()))  # fmt: skip
@@ -112,7 +111,7 @@ def test_compiled_per_robot_weights_match_the_reference_with_learning(world):
     assert any(r.pair_collided[: r.n].any() for r in ra)  # the comparison saw robot-robot collisions
 
 
-@pytest.mark.parametrize("runner_of", [lambda team: team_chunk, TeamRunner], ids=["reference", "compiled"])
+@pytest.mark.parametrize("runner_of", [lambda team: reference_chunk, make_runner], ids=["reference", "compiled"])
 def test_equal_rows_first_update_summed_over_rows_is_the_shared_update(runner_of):
     """Every row at b0: the first episode is the shared team's, and its updates summed over the
     rows, eps * R * sum_i e_i, are the shared weights' update eps * R * sum_i e_i (batch 1, no baseline)."""
@@ -142,8 +141,8 @@ def test_a_team_of_one_with_per_robot_weights_is_the_shared_team_bit_for_bit():
     one = w.model_copy(update={"robots": w.robots[:1]})
     shared = load_experiment(TEAM)
     rows = per_robot(shared)
-    a = run(TeamScene.build(one, shared), shared, LearnerState.start(shared), 200, runner=team_chunk)
-    b = run(TeamScene.build(one, rows), rows, LearnerState.start(rows, 1), 200, runner=team_chunk)
+    a = run(TeamScene.build(one, shared), shared, LearnerState.start(shared), 200, runner=reference_chunk)
+    b = run(TeamScene.build(one, rows), rows, LearnerState.start(rows, 1), 200, runner=reference_chunk)
     assert b.b.shape == (1, 4) and a.b.tobytes() == b.b[0].tobytes()
 
 

@@ -15,10 +15,10 @@ from typer.testing import CliRunner
 from pathplan_cli import config
 from pathplan_cli.cli.app import app
 from pathplan_cli.config import Reward
-from pathplan_cli.core.episode import rollout
 from pathplan_cli.core.field import cell_of, start_field
 from pathplan_cli.core.objective import Scene, energy
 from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.core.team import rollout
 from pathplan_cli.fast import make_runner
 from pathplan_cli.learn.reinforce import LearnerState, reference_chunk
 from pathplan_cli.runlog import read_log

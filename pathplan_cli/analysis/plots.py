@@ -202,8 +202,8 @@ def plot_weights(logs: LogData | Sequence[LogData], path_png: str | Path, max_po
 
 def deterministic_path(log: LogData, weights: Sequence[float]):
     """The argmin path (``uniforms=None``) of the logged world with ``weights`` -> ``episode.Episode``."""
-    from pathplan_cli.core.episode import rollout
     from pathplan_cli.core.objective import Scene
+    from pathplan_cli.core.team import rollout
 
     scene = Scene.build(log.world, log.experiment)
     e = log.experiment

@@ -1,4 +1,5 @@
-"""One episode: the rollout of the planner from start to goal, and its record.
+"""One robot's walk from start to goal, step by step, and its record (the rollout itself is
+:func:`pathplan_cli.core.team.team_rollout`, of which a robot alone is a team of one).
 
 ``r_0 = start``, ``r_{t+1} = r_t + v_t``. The episode ends on arrival
 (``|r_goal - r_t| <= goal_radius``; arrival time ``N`` = steps taken) or after
@@ -18,7 +19,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from pathplan_cli.config import Reward
-from pathplan_cli.core.field import as_field
 from pathplan_cli.core.objective import Scene, energy
 from pathplan_cli.core.policy import argmin, boltzmann_weights, eligibility, sample
 from pathplan_cli.core.reward import episode_reward
@@ -86,8 +86,8 @@ class Walk:
     ``r`` (2,) = ``r_t``, ``v_prev`` (2,) = ``v_{t-1}``, ``t`` steps taken;
     ``positions`` ``r_0 .. r_t``, ``velocities``, ``collisions`` (times, as in
     :class:`Episode`), ``clearance`` (smallest ``Dist`` so far), ``arrival``.
-    :func:`rollout` and the Gymnasium environment (:mod:`pathplan_cli.env`) both
-    drive one.
+    :func:`~pathplan_cli.core.team.team_rollout` (one per robot) and the Gymnasium
+    environment (:mod:`pathplan_cli.env`) drive it.
     """
 
     def __init__(self, scene: Scene) -> None:
@@ -137,7 +137,7 @@ class Walk:
 class Steps:
     """What an episode records at each step besides the walk itself: the chosen candidate's
     terms, ``E_v`` and ``pi``, and the best other candidate's velocity, terms and ``E_v``.
-    :func:`rollout` and the team rollout (:mod:`pathplan_cli.core.team`) both keep one."""
+    :func:`~pathplan_cli.core.team.team_rollout` keeps one per robot."""
 
     def __init__(self, candidates: np.ndarray) -> None:
         self.candidates = candidates
@@ -190,48 +190,3 @@ class Steps:
             arrival_time=walk.arrival,
             **outcome,
         )
-
-
-def rollout(
-    scene: Scene,
-    weights: np.ndarray,
-    temperature: float,
-    reward: Reward,
-    uniforms: np.ndarray | None = None,
-) -> Episode:
-    """Plan one episode with weights ``b`` (3,), or a field of them (C, 3) for ``scene.cells``.
-
-    ``uniforms=None``: deterministic (argmin, the paper's Figs. 5-6); otherwise
-    Boltzmann sampling at ``temperature`` with ``uniforms`` (max_steps,) in [0, 1).
-    ``prob`` and ``eligibility`` are evaluated at ``temperature`` in both modes.
-    """
-    b = np.asarray(weights, dtype=float)
-    bf = as_field(b)  # (C, 3); the row of the robot's cell is used at each step
-    if len(bf) != scene.n_cells and len(bf) != 1:
-        raise ValueError(f"weights for {len(bf)} cells, the scene's field has {scene.n_cells}")
-    walk = Walk(scene)
-    steps = Steps(scene.candidates)
-    cells = []
-    elig = np.zeros(3)
-    cell_elig = np.zeros(bf.shape)
-    while not walk.done:
-        c = scene.cell(walk.r) if len(bf) > 1 else 0
-        u = None if uniforms is None else float(uniforms[walk.t])
-        i, e = steps.choose(walk.terms(), bf[c], temperature, u)  # with b(r_t)
-        elig += e
-        cell_elig[c] += e  # nonzero only in the cells visited
-        cells.append(c)
-        walk.step(i)
-    R, r_time, r_dist = walk.reward(reward)
-    return steps.episode(
-        walk,
-        3,
-        eligibility=elig,
-        cells=np.array(cells, dtype=np.int64),
-        cell_eligibility=cell_elig,
-        min_clearance=walk.clearance,
-        R=R,
-        R_time=r_time,
-        R_dist=r_dist,
-        weights=b.copy(),
-    )

@@ -12,18 +12,35 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+ROBOT_FIELDS = (
+    "robot_steps robot_positions robot_velocities robot_collided robot_arrived robot_min_clearance "
+    "robot_R robot_R_time robot_R_dist"
+).split()
+"""The per-robot arrays of a batch, robot ``k`` at ``[:, k]``; for a robot alone, views of the team's."""
+
 
 @dataclass
 class EpisodeBatch:
-    """``n`` episodes, row ``i`` = episode ``index[i]`` of the run (0-based).
+    """``n`` episodes of ``R >= 1`` robots, row ``i`` = episode ``index[i]`` of the run (0-based).
 
-    steps (cap,) int64: N, steps taken; positions (cap, S+1, 2) [world units]:
-    ``r_0 .. r_N`` (rows past N unused); velocities (cap, S, 2) [world units/step];
-    collided (cap, S) bool: segment ``r_t -> r_{t+1}`` collided (a collision
-    "at time t+1"); arrived (cap,) bool; min_clearance (cap,) [world units];
-    R, R_time, R_dist (cap,); b_before, b_after (cap, 3): weights before and
-    after this episode's update (equal inside a batch of ``--batch B > 1``
-    until its last episode); eligibility (cap, 3): ``sum_t e_k(t)`` (Eq. 13-14).
+    The episode's: steps (cap,) int64: N, steps taken (the last arrival, or max_steps);
+    positions (cap, S+1, 2) [world units]: ``r_0 .. r_N`` of robot 0 (rows past N
+    unused; standing still once it arrived); velocities (cap, S, 2) [world units/step];
+    collided (cap, S) bool: on the segment ``r_t -> r_{t+1}`` a robot hit an obstacle
+    or another robot (a collision "at time t+1"); arrived (cap,) bool: every robot
+    arrived; min_clearance (cap,) [world units]: the smallest over robots; R, R_time,
+    R_dist (cap,): the team's (mean or worst over robots); b_before, b_after (cap, n):
+    the weights of robot 0 at its start's cell before and after this episode's update
+    (equal inside a batch of ``--batch B > 1`` until its last episode); eligibility
+    (cap, n): ``sum_t e_k(t)`` over every robot (Eq. 13-14).
+
+    Per robot ``k`` (:data:`ROBOT_FIELDS`): robot_steps (cap, R), robot_positions (cap, R,
+    S+1, 2), robot_velocities (cap, R, S, 2), robot_collided (cap, R, S) with an
+    obstacle or wall, robot_arrived, robot_min_clearance (to obstacles, walls and the
+    other robots), robot_R, robot_R_time, robot_R_dist (cap, R); pair_collided (cap, P,
+    S) for the pairs of :func:`pairs`; min_robot_distance (cap,): the closest two centres
+    came (``inf`` for one robot). For a robot alone the per-robot arrays are views of
+    the episode's, so one record serves both (``docs/model.md``, section 13).
     """
 
     index: np.ndarray
@@ -40,11 +57,32 @@ class EpisodeBatch:
     b_after: np.ndarray
     eligibility: np.ndarray
     n: int = 0
+    robot_steps: np.ndarray = None
+    robot_positions: np.ndarray = None
+    robot_velocities: np.ndarray = None
+    robot_collided: np.ndarray = None
+    robot_arrived: np.ndarray = None
+    robot_min_clearance: np.ndarray = None
+    robot_R: np.ndarray = None
+    robot_R_time: np.ndarray = None
+    robot_R_dist: np.ndarray = None
+    pair_collided: np.ndarray = None
+    min_robot_distance: np.ndarray = None
+
+    def __post_init__(self) -> None:
+        if self.robot_steps is None:  # a robot alone: its arrays are the episode's
+            for name in ROBOT_FIELDS:
+                team = getattr(self, name.removeprefix("robot_"))
+                setattr(self, name, team.reshape(team.shape[0], 1, *team.shape[1:]))
+        if self.pair_collided is None:
+            self.pair_collided = np.zeros((self.capacity, 0, self.max_steps), np.bool_)
+        if self.min_robot_distance is None:
+            self.min_robot_distance = np.full(self.capacity, np.inf)
 
     @classmethod
-    def empty(cls, capacity: int, max_steps: int, n_terms: int = 3) -> EpisodeBatch:
-        c, s = capacity, max_steps
-        return cls(
+    def empty(cls, capacity: int, max_steps: int, n_terms: int = 3, robots: int = 1) -> EpisodeBatch:
+        c, s, r = capacity, max_steps, robots
+        team = dict(
             index=np.zeros(c, np.int64),
             steps=np.zeros(c, np.int64),
             positions=np.zeros((c, s + 1, 2)),
@@ -59,6 +97,26 @@ class EpisodeBatch:
             b_after=np.zeros((c, n_terms)),
             eligibility=np.zeros((c, n_terms)),
         )
+        if robots == 1:
+            return cls(**team)
+        return cls(
+            **team,
+            robot_steps=np.zeros((c, r), np.int64),
+            robot_positions=np.zeros((c, r, s + 1, 2)),
+            robot_velocities=np.zeros((c, r, s, 2)),
+            robot_collided=np.zeros((c, r, s), np.bool_),
+            robot_arrived=np.zeros((c, r), np.bool_),
+            robot_min_clearance=np.zeros((c, r)),
+            robot_R=np.zeros((c, r)),
+            robot_R_time=np.zeros((c, r)),
+            robot_R_dist=np.zeros((c, r)),
+            pair_collided=np.zeros((c, len(pairs(r)), s), np.bool_),
+            min_robot_distance=np.zeros(c),
+        )
+
+    @property
+    def robots(self) -> int:
+        return self.robot_steps.shape[1]
 
     @property
     def capacity(self) -> int:
@@ -71,7 +129,8 @@ class EpisodeBatch:
     def copy(self) -> EpisodeBatch:
         """A copy of the filled rows only (for a sink that keeps it past the next chunk)."""
         n = self.n
-        return type(self)(**{f.name: getattr(self, f.name)[:n].copy() for f in fields(self) if f.name != "n"}, n=n)
+        skip = {"n", *ROBOT_FIELDS} if self.robots == 1 else {"n"}  # a robot alone: views again
+        return type(self)(**{f.name: getattr(self, f.name)[:n].copy() for f in fields(self) if f.name not in skip}, n=n)
 
     def arrival_time(self, i: int) -> int | None:
         return int(self.steps[i]) if self.arrived[i] else None
@@ -106,56 +165,6 @@ def pairs(robots: int) -> list[tuple[int, int]]:
     return [(i, j) for i in range(robots) for j in range(i + 1, robots)]
 
 
-@dataclass
 class TeamBatch(EpisodeBatch):
-    """``n`` episodes of a team of ``R`` robots (``docs/model.md``, section 13).
-
-    The inherited fields are the team's: steps = the episode's length (the last
-    arrival, or max_steps); positions, velocities robot 0's (standing still once it
-    arrived); collided (cap, S): any
-    robot hit an obstacle or another robot on that step; arrived: all robots
-    arrived; min_clearance: the smallest over robots; R, R_time, R_dist: the team's
-    (mean or worst over robots); b_*, eligibility (cap, 3 + m). For one robot they
-    are exactly an :class:`EpisodeBatch`'s. Per robot ``k``: robot_steps (cap, R),
-    robot_positions (cap, R, S+1, 2), robot_velocities (cap, R, S, 2),
-    robot_collided (cap, R, S) with an obstacle or wall, robot_arrived,
-    robot_min_clearance (to obstacles, walls and other robots), robot_R,
-    robot_R_time, robot_R_dist (cap, R); pair_collided (cap, P, S) for the pairs
-    of :func:`pairs`; min_robot_distance (cap,): the closest two centres came
-    (``inf`` for one robot).
-    """
-
-    robot_steps: np.ndarray = None
-    robot_positions: np.ndarray = None
-    robot_velocities: np.ndarray = None
-    robot_collided: np.ndarray = None
-    robot_arrived: np.ndarray = None
-    robot_min_clearance: np.ndarray = None
-    robot_R: np.ndarray = None
-    robot_R_time: np.ndarray = None
-    robot_R_dist: np.ndarray = None
-    pair_collided: np.ndarray = None
-    min_robot_distance: np.ndarray = None
-
-    @classmethod
-    def empty(cls, capacity: int, max_steps: int, n_terms: int = 3, robots: int = 1) -> TeamBatch:
-        c, s, r = capacity, max_steps, robots
-        base = EpisodeBatch.empty(c, s, n_terms)
-        return cls(
-            **{f.name: getattr(base, f.name) for f in fields(EpisodeBatch)},
-            robot_steps=np.zeros((c, r), np.int64),
-            robot_positions=np.zeros((c, r, s + 1, 2)),
-            robot_velocities=np.zeros((c, r, s, 2)),
-            robot_collided=np.zeros((c, r, s), np.bool_),
-            robot_arrived=np.zeros((c, r), np.bool_),
-            robot_min_clearance=np.zeros((c, r)),
-            robot_R=np.zeros((c, r)),
-            robot_R_time=np.zeros((c, r)),
-            robot_R_dist=np.zeros((c, r)),
-            pair_collided=np.zeros((c, len(pairs(r)), s), np.bool_),
-            min_robot_distance=np.zeros(c),
-        )
-
-    @property
-    def robots(self) -> int:
-        return self.robot_steps.shape[1]
+    """The batch of a team run (a world with ``robots:`` or interaction terms): the same record,
+    logged with every robot's path (``docs/log-schema.md``)."""

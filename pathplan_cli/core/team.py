@@ -1,4 +1,5 @@
-"""Several robots (the paper's Sect. 5): the team's scene and one team episode.
+"""The planning model: a team of R >= 1 robots, its scene and its one rollout (the paper's Sect. 5;
+a robot alone is a team of one, and its episode is the paper's).
 
 Each robot is a :class:`~pathplan_cli.core.objective.Scene` of its own (its start,
 goal, initial velocity, goal radius and disc) in the shared world, driven by a
@@ -7,7 +8,12 @@ goal, initial velocity, goal radius and disc) in the shared world, driven by a
 every robot that has not arrived chooses its velocity against the others'
 positions at time ``t``, then all move at once (``docs/model.md``, section 13).
 An arrived robot stops and stays where it is, still seen by the others.
-One robot without interaction terms is exactly :func:`~pathplan_cli.core.episode.rollout`.
+:func:`rollout` is the episode of a robot alone: :func:`team_rollout` of a team of one.
+
+Weights are selected per robot step (:meth:`TeamScene.rows`): one shared vector, a row
+per robot (``weight_field: {kind: robot}``), a row per cell of a step field (Sect. 4.3),
+or a row per robot and cell; the eligibility of a row sums ``e_k(t)`` over the robot steps
+that used it (Eq. 14; ``docs/model.md``, sections 11 and 13).
 
 Randomness: a team of ``R`` reads ``R * max_steps`` uniforms per episode, robot
 ``i`` at step ``t`` using ``u[t * R + i]`` (for ``R = 1``, section 8's contract).
@@ -72,11 +78,6 @@ class TeamScene:
     @classmethod
     def build(cls, world: World, experiment: Experiment) -> TeamScene:
         wf = experiment.objective.weight_field
-        if wf is not None and wf.kind != "robot":
-            raise PathplanError(
-                "`objective.weight_field`: a `step` field is not available with several robots or interaction "
-                "terms (`kind: robot` gives each robot its own weights)"
-            )
         base = Scene.build(world, experiment)
         scenes = []
         for r in world.team:
@@ -101,8 +102,13 @@ class TeamScene:
             rep=None if rep is None else (float(rep.L_rr), float(rep.D_rr)),
             att=None if att is None else float(att.d_0),
             combine=experiment.reward.team,
-            per_robot=wf is not None,
+            per_robot=wf is not None and wf.kind == "robot",
         )
+
+    @classmethod
+    def alone(cls, scene: Scene) -> TeamScene:
+        """A robot alone as a team of one: no interaction term, the scene's own weights."""
+        return cls(robots=(scene,), names=("robot",), radii=np.array([scene.geometry.robot_radius]), rep=None, att=None)
 
     @property
     def size(self) -> int:
@@ -124,6 +130,27 @@ class TeamScene:
     @property
     def n_terms(self) -> int:
         return len(self.term_names)
+
+    @property
+    def cells(self) -> tuple[int, int]:
+        """The step field's ``(nx, ny)`` (``(1, 1)``: no field)."""
+        return self.robots[0].cells
+
+    @property
+    def n_cells(self) -> int:
+        return self.robots[0].n_cells
+
+    def rows(self, weights) -> np.ndarray:
+        """The weights as ``(robot rows, cells, terms)``: robot ``i`` at cell ``c`` plans with
+        ``rows[i if per_robot else 0, c]``. Accepts ``(n,)`` shared, ``(R, n)`` per robot,
+        ``(C, n)`` per cell, ``(R, C, n)`` or ``(R * C, n)`` per robot and cell."""
+        b = np.asarray(weights, dtype=float)
+        n, C = self.n_terms, self.n_cells
+        R = self.size if self.per_robot else 1
+        if b.size != R * C * n or b.shape[-1] != n:
+            per = f"{R} robot rows x {C} cells x {n} terms {self.term_names}"
+            raise ValueError(f"weights of shape {b.shape}, the scene plans with {per}")
+        return b.reshape(R, C, n)
 
     @property
     def draws(self) -> int:
@@ -167,6 +194,7 @@ class TeamEpisode:
     eligibility: np.ndarray
     weights: np.ndarray
     robot_eligibility: np.ndarray | None = None  # (R, 3 + m): row i the sum over robot i's steps
+    gradient: np.ndarray | None = None  # shaped like the weights: each weight row's eligibility
 
     @property
     def steps(self) -> int:
@@ -221,24 +249,23 @@ def team_rollout(
     reward: Reward,
     uniforms: np.ndarray | None = None,
 ) -> TeamEpisode:
-    """Plan one team episode with the shared weights ``b`` (3 + m,), or per-robot weights
-    (R, 3 + m), robot ``i`` using row ``i``.
+    """Plan one episode of the team with ``weights`` (any shape :meth:`TeamScene.rows` takes).
 
     ``uniforms=None``: deterministic (every robot takes its argmin); otherwise
     ``uniforms`` (R * max_steps,), robot ``i`` at step ``t`` reading ``u[t * R + i]``.
     The joint policy is the product of the robots' Boltzmann policies (section 13):
-    ``robot_eligibility`` row ``i`` is the sum over robot ``i``'s steps of its ``e_k(t)``
-    (the eligibility of per-robot row ``i``), ``eligibility`` their sum over robots
-    (the eligibility of shared weights).
+    ``robot_eligibility`` row ``i`` is the sum over robot ``i``'s steps of its ``e_k(t)``,
+    ``eligibility`` their sum over robots, ``gradient`` the eligibility of each weight row
+    (shaped like ``weights``).
     """
     b = np.asarray(weights, dtype=float)
-    R = team.size
-    if b.shape not in ((team.n_terms,), (R, team.n_terms)):
-        raise ValueError(f"weights of shape {b.shape}, the team's terms are {team.term_names} for {R} robots")
-    rows = np.broadcast_to(b, (R, team.n_terms))  # robot i's weights
+    rows = team.rows(b)  # (robot rows, cells, terms)
+    R, C, n_terms = team.size, team.n_cells, team.n_terms
     walks = [Walk(s) for s in team.robots]
     steps = [Steps(team.candidates) for _ in range(R)]
-    elig = np.zeros((R, team.n_terms))
+    cells: list[list[int]] = [[] for _ in range(R)]
+    elig = np.zeros((R, n_terms))
+    cell_elig = np.zeros((R, C, n_terms))  # robot i's e_k summed per cell
     radii = team.radii
     robot_clear = np.full(R, np.inf)  # smallest gap to another robot's disc, clamped at 0
     min_dist = np.inf
@@ -254,10 +281,13 @@ def team_rollout(
         for i, walk in enumerate(walks):
             if walk.done:
                 continue  # arrived: stays put
+            c = team.robots[i].cell(walk.r) if C > 1 else 0
             E = team.terms(i, walk.r, walk.v_prev, positions)
             u = None if uniforms is None else float(uniforms[t * R + i])
-            k, e = steps[i].choose(E, rows[i], temperature, u)
+            k, e = steps[i].choose(E, rows[i if team.per_robot else 0, c], temperature, u)  # b of robot i at r_t
             elig[i] += e  # Eq. (14) of robot i's own policy
+            cell_elig[i, c] += e
+            cells[i].append(c)
             chosen[i] = k
         for i, k in chosen.items():
             walks[i].step(k)  # simultaneously: all chose against positions
@@ -271,7 +301,6 @@ def team_rollout(
             robot_clear[[i, j]] = np.minimum(robot_clear[[i, j]], max(gap, 0.0))
             if gap <= 0.0:
                 collisions.append((i, j, t))
-    n_terms = team.n_terms
     episodes = []
     parts = []
     for i, walk in enumerate(walks):
@@ -283,19 +312,21 @@ def team_rollout(
                 walk,
                 n_terms,
                 eligibility=elig[i].copy(),
-                cells=np.zeros(walk.t, dtype=np.int64),
-                cell_eligibility=elig[i][None].copy(),
+                cells=np.array(cells[i], dtype=np.int64),
+                cell_eligibility=cell_elig[i].copy(),
                 min_clearance=clear,
                 R=Ri,
                 R_time=r_time,
                 R_dist=r_dist,
-                weights=rows[i].copy(),
+                weights=rows[i if team.per_robot else 0].reshape(b.shape[-1:] if C == 1 else (C, n_terms)).copy(),
             )
         )
     R_team, R_time, R_dist = combine(parts, team.combine)
-    total = elig[0].copy()
-    for i in range(1, R):
-        total += elig[i]
+    total = _robot_sum(elig)
+    if team.per_robot:
+        gradient = cell_elig.reshape(b.shape) if C > 1 else elig.copy()
+    else:
+        gradient = _robot_sum(cell_elig).reshape(b.shape) if C > 1 else total.copy()
     return TeamEpisode(
         robots=tuple(episodes),
         names=team.names,
@@ -307,4 +338,39 @@ def team_rollout(
         eligibility=total,
         weights=b.copy(),
         robot_eligibility=elig,
+        gradient=gradient,
     )
+
+
+def _robot_sum(x: np.ndarray) -> np.ndarray:
+    """``x[0] + x[1] + ...`` in robot order (the compiled loop's order of the sum)."""
+    total = x[0].copy()
+    for i in range(1, len(x)):
+        total += x[i]
+    return total
+
+
+def rollout(
+    scene: Scene,
+    weights: np.ndarray,
+    temperature: float,
+    reward: Reward,
+    uniforms: np.ndarray | None = None,
+) -> Episode:
+    """Plan one episode of a robot alone with weights ``b`` (3,), or a field of them (C, 3) for
+    ``scene.cells``: :func:`team_rollout` of a team of one (Eq. 1-7, 14; Sect. 4.1).
+
+    ``uniforms=None``: deterministic (argmin, the paper's Figs. 5-6); otherwise
+    Boltzmann sampling at ``temperature`` with ``uniforms`` (max_steps,) in [0, 1).
+    ``prob`` and ``eligibility`` are evaluated at ``temperature`` in both modes.
+    """
+    b = np.asarray(weights, dtype=float)
+    if b.ndim == 2 and len(b) == 1:
+        b = b[0]
+    if b.ndim == 2 and len(b) != scene.n_cells:
+        raise ValueError(f"weights for {len(b)} cells, the scene's field has {scene.n_cells}")
+    team = TeamScene.alone(scene)
+    if b.ndim == 1 and scene.n_cells > 1:
+        b = np.tile(b, (scene.n_cells, 1))
+    ep = team_rollout(team, b, temperature, reward, uniforms).robots[0]
+    return dataclasses.replace(ep, weights=np.asarray(weights, dtype=float).copy())

@@ -60,27 +60,28 @@ def energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, c
 
 
 @njit(cache=True, nogil=True)
-def lookup(dg_tab, ec_tab, nx, ny, jx, jy, x, y, gx, gy, D_clsn):
-    """(goal distance, E_clsn) at lattice point ``(jx, jy)`` = position ``(x, y)``, on or off the table."""
+def lookup(dg_tab, ec_tab, lo, nx, ny, jx, jy, x, y, gx, gy, D_clsn):
+    """(goal distance, E_clsn) at lattice point ``(jx, jy)`` = position ``(x, y)`` of the robot whose
+    table starts at ``lo`` of the flat tables, on or off the table."""
     if 0 <= jx < nx and 0 <= jy < ny:
-        return dg_tab[jx * ny + jy], ec_tab[jx * ny + jy]
+        return dg_tab[lo + jx * ny + jy], ec_tab[lo + jx * ny + jy]
     return math.hypot(gx - x, gy - y), D_clsn  # off the table = outside the arena: Dist 0
 
 
 @njit(cache=True, nogil=True)
-def dist_at(dist_tab, nx, ny, jx, jy):
-    """Tabulated ``Dist`` at lattice point ``(jx, jy)``; 0 off the table (outside the arena)."""
+def dist_at(dist_tab, lo, nx, ny, jx, jy):
+    """Tabulated ``Dist`` at lattice point ``(jx, jy)`` of the table at ``lo``; 0 off the table (outside the arena)."""
     if 0 <= jx < nx and 0 <= jy < ny:
-        return dist_tab[jx * ny + jy]
+        return dist_tab[lo + jx * ny + jy]
     return 0.0
 
 
 @njit(cache=True, nogil=True)
-def terms_slow(dg_tab, ec_tab, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, b0, b1, b2,
-                cix, ciy, cvx, cvy, Eg, Es, Ec, Ev):  # fmt: skip
+def terms_slow(dg_tab, ec_tab, lo, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, b0, b1, b2,
+               cix, ciy, cvx, cvy, Eg, Es, Ec, Ev):  # fmt: skip
     """Terms and E_v candidate by candidate, for a window that leaves the table."""
     for k in range(len(cix)):
-        dg, ec = lookup(dg_tab, ec_tab, nx, ny, ix + cix[k], iy + ciy[k], rx + cvx[k], ry + cvy[k], gx, gy, D_clsn)
+        dg, ec = lookup(dg_tab, ec_tab, lo, nx, ny, ix + cix[k], iy + ciy[k], rx + cvx[k], ry + cvy[k], gx, gy, D_clsn)
         g = dg - dgr
         dx = cvx[k] - pvx
         dy = cvy[k] - pvy
@@ -235,3 +236,52 @@ def draw(w, blk, nb, n, target):
                 return last  # rounding: the block sum exceeded target, the running sum did not
         c = nxt
     return n - 1
+
+
+@njit(cache=True, nogil=True)
+def first_min(Ev, K, m):
+    """The first ``k < K`` with ``Ev[k] == m`` (``np.argmin`` when ``m = min Ev``, ``policy.argmin``);
+    -1 if none (``m`` not finite: ``E_v`` overflowed), and -1 too if any ``Ev[k]`` is NaN."""
+    bad = 0.0
+    for k in range(K):
+        bad += Ev[k] * 0.0  # NaN if any E_v is inf or NaN
+    if bad != 0.0 or not math.isfinite(m):
+        return -1
+    for k in range(K):
+        if Ev[k] == m:
+            return k
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def interaction(i, rx, ry, px, py, rho, inter, cvx, cvy, Erep, Eatt):
+    """Repulsion and attraction (:mod:`pathplan_cli.core.interaction`) of robot ``i``'s K candidates
+    against the others at ``(px, py)`` (their positions at t), into ``Erep``, ``Eatt``."""
+    R = len(px)
+    has_att = inter[3] > 0
+    L_rr, D_rr, d_0 = inter[1], inter[2], inter[4]
+    for k in range(len(cvx)):
+        nx_ = rx + cvx[k]
+        ny_ = ry + cvy[k]
+        g = np.inf
+        a = 0.0
+        for j in range(R):
+            if j == i:
+                continue
+            dx = nx_ - px[j]
+            dy = ny_ - py[j]
+            reach = L_rr + (rho[i] + rho[j])
+            # hypot (the reference's) only where the gap may be within L_rr, or for the attraction:
+            # beyond, the repulsion is -L_rr^2 whatever the rounding (a margin of 1e-9 relative)
+            if has_att or dx * dx + dy * dy <= reach * reach * (1.0 + 1e-9):
+                d = math.hypot(dx, dy)
+                g = min(g, d - (rho[i] + rho[j]))
+                x = max(d - d_0, 0.0)
+                a += x * x
+            else:
+                g = min(g, reach + 1.0)
+        if g == np.inf:
+            Erep[k] = -L_rr * L_rr
+        else:
+            Erep[k] = D_rr if g <= 0.0 else -(min(g, L_rr) * min(g, L_rr))
+        Eatt[k] = a

@@ -1,7 +1,7 @@
 """The kernel's inputs and outputs, as named tuples (numba passes them to ``@njit`` code as structs).
 
-Built by :mod:`pathplan_cli.fast.tables` from a :class:`~pathplan_cli.core.objective.Scene`
-and an :class:`~pathplan_cli.config.Experiment`; read by :mod:`pathplan_cli.fast.chunk`.
+Built by :mod:`pathplan_cli.fast.tables` from a :class:`~pathplan_cli.core.team.TeamScene`
+and an :class:`~pathplan_cli.config.Experiment`; read by :mod:`pathplan_cli.fast.loop`.
 Every field has one type (float fields are always ``float``), so the kernel
 compiles once and its cache serves every world.
 """
@@ -16,16 +16,25 @@ LANES = 8
 """Lanes of the minimum over candidates (one AVX-512 register of float64)."""
 
 
-class Tables(NamedTuple):
-    """Lattice tables, flat: lattice point ``(ix, iy)`` at ``ix * ny + iy``."""
+class Robots(NamedTuple):
+    """Every robot's lattice tables and constants, robot ``i`` at row ``i``. The tables are flat:
+    robot ``i``'s at ``tb[i]..tb[i+1]``, its lattice point ``(ix, iy)`` at ``tb[i] + ix * ny[i] + iy``."""
 
     dg: np.ndarray  # |goal - p|
     ec: np.ndarray  # E_clsn(p), Eq. (5)
     dist: np.ndarray  # Dist(p)
-    nx: int
-    ny: int
-    sx: int  # the start's cell
-    sy: int
+    tb: np.ndarray  # (R + 1,) int64
+    nx: np.ndarray  # (R,) int64
+    ny: np.ndarray
+    sx: np.ndarray  # the start's lattice point
+    sy: np.ndarray
+    off: np.ndarray  # (R, K) uint64: candidate offsets from the window's corner in robot i's table
+    start: np.ndarray  # (R, 2)
+    goal: np.ndarray  # (R, 2)
+    v0: np.ndarray  # (R, 2)
+    goal_radius: np.ndarray  # (R,)
+    rho: np.ndarray  # (R,) robot radius
+    dist_start: np.ndarray  # (R,) Dist(r_0)
 
 
 class Candidates(NamedTuple):
@@ -42,26 +51,30 @@ class Candidates(NamedTuple):
     nv: int  # half-width of the window, in lattice steps
 
 
-class World(NamedTuple):
+class Arena(NamedTuple):
     """Arena, obstacles and the episode's fixed quantities (world units)."""
 
     W: float
     H: float
-    rho: float  # robot radius
     poly_x: np.ndarray  # all polygon vertices; polygon p is poly_off[p]..poly_off[p+1]-1
     poly_y: np.ndarray
     poly_off: np.ndarray
     circles: np.ndarray  # (c, 3) rows (cx, cy, r)
-    start_x: float
-    start_y: float
-    goal_x: float
-    goal_y: float
-    v0_x: float
-    v0_y: float
-    goal_radius: float
     max_steps: int
     D_clsn: float
-    dist_start: float  # Dist(r_0)
+    inter: np.ndarray  # (5,): has_rep, L_rr, D_rr, has_att, d_0 (the interaction terms)
+    worst: bool  # the team's reward: the worst robot's (else the mean)
+
+
+class Selector(NamedTuple):
+    """Which weight row a robot step uses (:meth:`pathplan_cli.core.team.TeamScene.rows`): robot ``i``'s
+    own rows if ``per_robot``, and the cell of a step field of ``nx x ny`` cells over ``W x H``."""
+
+    per_robot: bool
+    nx: int
+    ny: int
+    W: float
+    H: float
 
 
 class RewardParams(NamedTuple):
@@ -89,19 +102,20 @@ class Learning(NamedTuple):
     clip: bool
 
 
-class Cells(NamedTuple):
-    """The weight field's layout (:mod:`pathplan_cli.core.field`): ``nx x ny`` cells, cell ``ix * ny + iy``;
-    ``start``: the start's cell (whose weights the per-episode record holds); ``elig`` (C, 3) scratch."""
+class Model(NamedTuple):
+    """Everything fixed for a run's episodes: one parameter structure for the loop."""
 
-    nx: int
-    ny: int
-    start: int
-    elig: np.ndarray
+    robots: Robots
+    cand: Candidates
+    arena: Arena
+    sel: Selector
+    rp: RewardParams
+    lp: Learning
 
 
 class State(NamedTuple):
-    """The learner's state, mutated in place: ``b, grad`` (C, 3), one row per weight-field cell
-    (C = 1: global weights), ``counters`` = (episode, baseline)."""
+    """The learner's state, mutated in place: ``b, grad`` (robot rows * cells, terms), one row per
+    weight row of :class:`Selector`; ``counters`` = (episode, baseline)."""
 
     b: np.ndarray
     grad: np.ndarray
@@ -109,7 +123,8 @@ class State(NamedTuple):
 
 
 class Outputs(NamedTuple):
-    """The arrays of :class:`~pathplan_cli.core.records.EpisodeBatch`, filled row by row."""
+    """The arrays of :class:`~pathplan_cli.core.records.EpisodeBatch`, filled row by row (for a robot
+    alone the per-robot arrays are views of the episode's)."""
 
     index: np.ndarray
     steps: np.ndarray
@@ -124,6 +139,53 @@ class Outputs(NamedTuple):
     b_before: np.ndarray
     b_after: np.ndarray
     eligibility: np.ndarray
+    robot_steps: np.ndarray
+    robot_positions: np.ndarray
+    robot_velocities: np.ndarray
+    robot_collided: np.ndarray
+    robot_arrived: np.ndarray
+    robot_min_clearance: np.ndarray
+    robot_R: np.ndarray
+    robot_R_time: np.ndarray
+    robot_R_dist: np.ndarray
+    pair_collided: np.ndarray
+    min_robot_distance: np.ndarray
+
+
+class Walkers(NamedTuple):
+    """The robots' state during an episode, robot ``i`` at ``[i]``: position ``r``, its position
+    ``p`` at the step's start, previous velocity, lattice point, goal distance, clearance to
+    obstacles and to other robots, arrival, whether it moves this step and its choice, steps
+    taken, eligibility sums per robot ``el`` (R, n) and per weight row ``ce`` (rows, n), their
+    sum ``tot`` (1, n), the robots' rewards ``Rs`` (R, 3)."""
+
+    rx: np.ndarray
+    ry: np.ndarray
+    px: np.ndarray
+    py: np.ndarray
+    pvx: np.ndarray
+    pvy: np.ndarray
+    ix: np.ndarray
+    iy: np.ndarray
+    dgr: np.ndarray
+    clear: np.ndarray
+    rclear: np.ndarray
+    arrived: np.ndarray
+    active: np.ndarray
+    chosen: np.ndarray
+    steps: np.ndarray
+    el: np.ndarray
+    ce: np.ndarray
+    tot: np.ndarray
+    Rs: np.ndarray
+
+    @classmethod
+    def empty(cls, robots: int, rows: int, n_terms: int) -> Walkers:
+        R = robots
+        f = [np.zeros(R) for _ in range(6)]
+        return cls(*f, np.zeros(R, np.int64), np.zeros(R, np.int64), np.zeros(R), np.zeros(R), np.zeros(R),
+                   np.zeros(R, np.bool_), np.zeros(R, np.bool_), np.zeros(R, np.int64), np.zeros(R, np.int64),
+                   np.zeros((R, n_terms)), np.zeros((rows, n_terms)), np.zeros((1, n_terms)), np.zeros((R, 3)))  # fmt: skip
 
 
 class Work(NamedTuple):
@@ -142,6 +204,10 @@ class Work(NamedTuple):
     blk: np.ndarray  # (KP // 4,) sums of blocks of 4 weights
     wbits: np.ndarray  # 2^n of the exp, as int64 bits ...
     wscale: np.ndarray  # ... and as float64 (a view of wbits)
+    Erep: np.ndarray  # interaction columns of all K ...
+    Eatt: np.ndarray
+    cr: np.ndarray  # ... and of the survivors, compacted
+    ca: np.ndarray
 
     @classmethod
     def empty(cls, K: int) -> Work:
@@ -161,4 +227,8 @@ class Work(NamedTuple):
             blk=np.zeros(kp // 4),
             wbits=wbits,
             wscale=wbits.view(np.float64),
+            Erep=np.zeros(kp),
+            Eatt=np.zeros(kp),
+            cr=np.zeros(kp),
+            ca=np.zeros(kp),
         )

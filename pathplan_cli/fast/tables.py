@@ -1,7 +1,7 @@
 """Tabulation and the Python face of the fast path: :class:`ChunkRunner`, :func:`make_runner`.
 
-:func:`make_runner` checks the scene and tabulates it; the kernel
-(:func:`pathplan_cli.fast.chunk.learn_chunk`) takes the named tuples of
+:func:`make_runner` checks the scene (a robot alone, or a team) and tabulates every robot;
+the loop (:func:`pathplan_cli.fast.loop.episodes`) takes the named tuples of
 :mod:`pathplan_cli.fast.structs` only.
 
 Tabulation (``docs/model.md``, "Known properties"). Every position is
@@ -35,10 +35,22 @@ import numpy as np
 from pathplan_cli.config import Experiment
 from pathplan_cli.core.objective import Scene, collision_term
 from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.core.team import TeamScene
 from pathplan_cli.errors import PathplanError
-from pathplan_cli.fast.argmin import argmin_chunk
-from pathplan_cli.fast.chunk import learn_chunk
-from pathplan_cli.fast.structs import Candidates, Cells, Learning, Outputs, RewardParams, State, Tables, Work, World
+from pathplan_cli.fast.loop import episodes
+from pathplan_cli.fast.structs import (
+    Arena,
+    Candidates,
+    Learning,
+    Model,
+    Outputs,
+    RewardParams,
+    Robots,
+    Selector,
+    State,
+    Walkers,
+    Work,
+)
 
 MAX_TABLE_CELLS = 50_000_000
 """Largest lattice table (cells) :func:`make_runner` builds: three float64 tables, 1.2 GB at the limit
@@ -53,127 +65,179 @@ def _dyadic_exponent(values: list[float], limit: int = 30) -> int | None:
     return None
 
 
+def tabulate(scene: Scene) -> dict:
+    """One robot's lattice: its tables (flat ``dg``, ``ec``, ``dist``, ``nx``, ``ny``, start point
+    ``sx``, ``sy``) and the candidates in lattice steps (``nv``, ``cix``, ``ciy``, columns)."""
+    nonzero = np.abs(scene.candidates[scene.candidates != 0])
+    s = float(nonzero.min()) if len(nonzero) else 1.0  # the lattice spacing: candidate (0, s)
+    geo = scene.geometry
+    lattice = scene.candidates / s
+    if not np.array_equal(lattice, np.round(lattice)):
+        raise PathplanError("fast path: candidate velocities are not on one lattice s*Z^2")
+    nv = int(np.abs(lattice).max()) if len(lattice) else 0
+    reach = abs(scene.start).max() + scene.max_steps * nv * s + geo.width + geo.height
+    q = _dyadic_exponent([s, *scene.start])
+    if q is None or reach * 2.0**q >= 2.0**52:
+        raise PathplanError(
+            f"fast path: positions start + s*Z^2 (s = {s}, start = {scene.start.tolist()}) are not exact "
+            "in float64 (s and start must be multiples of a power of two, such as 1 or 0.5); "
+            "use the reference runner (learn.reference_chunk) for this world"
+        )
+    kx_lo = math.floor((0.0 - scene.start[0]) / s) - nv
+    kx_hi = math.ceil((geo.width - scene.start[0]) / s) + nv
+    ky_lo = math.floor((0.0 - scene.start[1]) / s) - nv
+    ky_hi = math.ceil((geo.height - scene.start[1]) / s) + nv
+    nx, ny = kx_hi - kx_lo + 1, ky_hi - ky_lo + 1
+    if nx * ny > MAX_TABLE_CELLS:
+        raise PathplanError(
+            f"fast path: the lattice table would have {nx * ny:.3g} cells (> {MAX_TABLE_CELLS:.0e}); "
+            "use a coarser candidates.step or the reference runner (learn.reference_chunk)"
+        )
+    # Tables, with the reference's own NumPy functions, row by row of x.
+    xs = scene.start[0] + np.arange(kx_lo, kx_hi + 1) * s
+    ys = scene.start[1] + np.arange(ky_lo, ky_hi + 1) * s
+    dg = np.empty((nx, ny))
+    ec = np.empty((nx, ny))
+    dist = np.empty((nx, ny))
+    rows = max(1, 200_000 // ny)
+    for i in range(0, nx, rows):
+        px, py = np.meshgrid(xs[i : i + rows], ys, indexing="ij")
+        p = np.stack([px.ravel(), py.ravel()], axis=1)
+        dg[i : i + rows] = np.hypot(*(scene.goal - p).T).reshape(px.shape)
+        dist[i : i + rows] = geo.dist(p).reshape(px.shape)
+        ec[i : i + rows] = collision_term(dist[i : i + rows].ravel(), scene.D_clsn, scene.L).reshape(px.shape)
+    cix = lattice[:, 0].astype(np.int64)
+    ciy = lattice[:, 1].astype(np.int64)
+    cols = np.arange(-nv, nv + 1)
+    counts = np.array([(cix == c).sum() for c in cols])
+    col_h = (counts - 1) // 2
+    col_k0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    for c, h, k0 in zip(cols, col_h, col_k0, strict=True):
+        expect = np.stack([np.full(2 * h + 1, c), np.arange(-h, h + 1)], axis=1)
+        if not np.array_equal(lattice[k0 : k0 + 2 * h + 1], expect):
+            raise PathplanError("fast path: candidate set is not a symmetric lattice disc in vx, vy order")
+    return dict(dg=dg.ravel(), ec=ec.ravel(), dist=dist.ravel(), nx=nx, ny=ny, sx=-kx_lo, sy=-ky_lo, nv=nv, s=s,
+                cix=cix, ciy=ciy, cols=cols, col_h=col_h, col_k0=col_k0)  # fmt: skip
+
+
+def _reward_params(experiment: Experiment) -> RewardParams:
+    rw = experiment.reward
+    return RewardParams(
+        float(rw.c1), float(rw.c2),
+        float(rw.time.alpha), float(rw.time.beta), float(rw.time.gamma), float(rw.time.delta),
+        float(rw.dist.alpha), float(rw.dist.beta), float(rw.dist.gamma), float(rw.dist.delta),
+    )  # fmt: skip
+
+
+def _learning(experiment: Experiment) -> Learning:
+    lp = experiment.learning
+    return Learning(
+        float(experiment.policy.temperature), float(lp.epsilon), int(lp.batch), int(lp.baseline), bool(lp.clip_weights)
+    )
+
+
 class ChunkRunner:
-    """The compiled :data:`pathplan_cli.learn.reinforce.ChunkRunner` for one scene.
+    """The compiled :data:`pathplan_cli.learn.reinforce.ChunkRunner` for one scene: a robot alone
+    (a team of one) or a team.
 
     Call it as ``runner(scene, experiment, state, uniforms, out)``, exactly like
     :func:`~pathplan_cli.learn.reinforce.reference_chunk`; ``scene`` must be the one it
-    was made for. Holds the lattice tables (``table_cells`` cells).
+    was made for. Holds every robot's lattice tables (``table_cells`` cells in all).
     """
 
-    def __init__(self, scene: Scene) -> None:
+    def __init__(self, scene: Scene | TeamScene) -> None:
         self.scene = scene
-        nonzero = np.abs(scene.candidates[scene.candidates != 0])
-        s = float(nonzero.min()) if len(nonzero) else 1.0  # the lattice spacing: candidate (0, s)
-        geo = scene.geometry
-        lattice = scene.candidates / s
-        if not np.array_equal(lattice, np.round(lattice)):
-            raise PathplanError("fast path: candidate velocities are not on one lattice s*Z^2")
-        nv = int(np.abs(lattice).max()) if len(lattice) else 0
-        reach = abs(scene.start).max() + scene.max_steps * nv * s + geo.width + geo.height
-        q = _dyadic_exponent([s, *scene.start])
-        if q is None or reach * 2.0**q >= 2.0**52:
-            raise PathplanError(
-                f"fast path: positions start + s*Z^2 (s = {s}, start = {scene.start.tolist()}) are not exact "
-                "in float64 (s and start must be multiples of a power of two, such as 1 or 0.5); "
-                "use the reference runner (learn.reference_chunk) for this world"
-            )
-        kx_lo = math.floor((0.0 - scene.start[0]) / s) - nv
-        kx_hi = math.ceil((geo.width - scene.start[0]) / s) + nv
-        ky_lo = math.floor((0.0 - scene.start[1]) / s) - nv
-        ky_hi = math.ceil((geo.height - scene.start[1]) / s) + nv
-        nx, ny = kx_hi - kx_lo + 1, ky_hi - ky_lo + 1
-        if nx * ny > MAX_TABLE_CELLS:
-            raise PathplanError(
-                f"fast path: the lattice table would have {nx * ny:.3g} cells (> {MAX_TABLE_CELLS:.0e}); "
-                "use a coarser candidates.step or the reference runner (learn.reference_chunk)"
-            )
-        # Tables, with the reference's own NumPy functions, row by row of x.
-        xs = scene.start[0] + np.arange(kx_lo, kx_hi + 1) * s
-        ys = scene.start[1] + np.arange(ky_lo, ky_hi + 1) * s
-        dg = np.empty((nx, ny))
-        ec = np.empty((nx, ny))
-        dist = np.empty((nx, ny))
-        rows = max(1, 200_000 // ny)
-        for i in range(0, nx, rows):
-            px, py = np.meshgrid(xs[i : i + rows], ys, indexing="ij")
-            p = np.stack([px.ravel(), py.ravel()], axis=1)
-            dg[i : i + rows] = np.hypot(*(scene.goal - p).T).reshape(px.shape)
-            dist[i : i + rows] = geo.dist(p).reshape(px.shape)
-            ec[i : i + rows] = collision_term(dist[i : i + rows].ravel(), scene.D_clsn, scene.L).reshape(px.shape)
-        self.nv, self.step = nv, s
-        self.tables = Tables(dg.ravel(), ec.ravel(), dist.ravel(), nx, ny, -kx_lo, -ky_lo)
-        # Candidates in lattice steps, and their columns (vx ascending, vy ascending).
-        cix = lattice[:, 0].astype(np.int64)
-        ciy = lattice[:, 1].astype(np.int64)
-        cols = np.arange(-nv, nv + 1)
-        counts = np.array([(cix == c).sum() for c in cols])
-        col_h = (counts - 1) // 2
-        col_k0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
-        for c, h, k0 in zip(cols, col_h, col_k0, strict=True):
-            expect = np.stack([np.full(2 * h + 1, c), np.arange(-h, h + 1)], axis=1)
-            if not np.array_equal(lattice[k0 : k0 + 2 * h + 1], expect):
-                raise PathplanError("fast path: candidate set is not a symmetric lattice disc in vx, vy order")
-        cand = np.asarray(scene.candidates, dtype=float)
+        team = scene if isinstance(scene, TeamScene) else TeamScene.alone(scene)
+        self.team = team
+        tabs = [tabulate(s) for s in team.robots]
+        t0 = tabs[0]
+        self.nv, self.step = t0["nv"], t0["s"]
+        cand = np.asarray(team.candidates, dtype=float)
+        cix, ciy = t0["cix"], t0["ciy"]
         self.candidates = Candidates(
             vx=np.ascontiguousarray(cand[:, 0]),
             vy=np.ascontiguousarray(cand[:, 1]),
             ix=cix,
             iy=ciy,
-            off=((cix + nv) * ny + ciy).astype(np.uint64),
-            col_vx=cols * s,
-            col_h=col_h,
-            col_k0=col_k0,
-            nv=nv,
+            off=((cix + self.nv) * t0["ny"] + ciy).astype(np.uint64),
+            col_vx=t0["cols"] * self.step,
+            col_h=t0["col_h"],
+            col_k0=t0["col_k0"],
+            nv=self.nv,
         )
+        rs = team.robots
+        self.robots = Robots(
+            dg=np.concatenate([t["dg"] for t in tabs]),
+            ec=np.concatenate([t["ec"] for t in tabs]),
+            dist=np.concatenate([t["dist"] for t in tabs]),
+            tb=np.concatenate([[0], np.cumsum([t["nx"] * t["ny"] for t in tabs])]).astype(np.int64),
+            nx=np.array([t["nx"] for t in tabs], np.int64),
+            ny=np.array([t["ny"] for t in tabs], np.int64),
+            sx=np.array([t["sx"] for t in tabs], np.int64),
+            sy=np.array([t["sy"] for t in tabs], np.int64),
+            off=np.ascontiguousarray(np.stack([((cix + self.nv) * t["ny"] + ciy).astype(np.uint64) for t in tabs])),
+            start=np.array([s.start for s in rs], float),
+            goal=np.array([s.goal for s in rs], float),
+            v0=np.array([s.v0 for s in rs], float),
+            goal_radius=np.array([s.goal_radius for s in rs], float),
+            rho=np.array(team.radii, float),
+            dist_start=np.array([float(s.geometry.dist(s.start[None])[0]) for s in rs], float),
+        )
+        geo = rs[0].geometry
         polys = geo.polygons
         allv = np.concatenate(polys) if polys else np.zeros((0, 2))
-        self.world = World(
+        L_rr, D_rr = team.rep if team.rep is not None else (1.0, 0.0)
+        self.arena = Arena(
             W=float(geo.width),
             H=float(geo.height),
-            rho=float(geo.robot_radius),
             poly_x=np.ascontiguousarray(allv[:, 0], dtype=float),
             poly_y=np.ascontiguousarray(allv[:, 1], dtype=float),
             poly_off=np.concatenate([[0], np.cumsum([len(p) for p in polys])]).astype(np.int64),
             circles=np.ascontiguousarray(geo.circles, dtype=float).reshape(-1, 3),
-            start_x=float(scene.start[0]),
-            start_y=float(scene.start[1]),
-            goal_x=float(scene.goal[0]),
-            goal_y=float(scene.goal[1]),
-            v0_x=float(scene.v0[0]),
-            v0_y=float(scene.v0[1]),
-            goal_radius=float(scene.goal_radius),
-            max_steps=int(scene.max_steps),
-            D_clsn=float(scene.D_clsn),
-            dist_start=float(geo.dist(scene.start[None])[0]),
+            max_steps=int(team.max_steps),
+            D_clsn=float(rs[0].D_clsn),
+            inter=np.array([float(team.rep is not None), L_rr, D_rr, float(team.att is not None), team.att or 0.0]),
+            worst=team.combine == "worst",
         )
+        nx, ny = team.cells
+        self.selector = Selector(bool(team.per_robot), int(nx), int(ny), float(geo.width), float(geo.height))
 
     @property
     def table_cells(self) -> int:
-        return self.tables.nx * self.tables.ny
+        return int(self.robots.tb[-1])
 
-    def _reward_params(self, experiment: Experiment) -> RewardParams:
-        rw = experiment.reward
-        return RewardParams(
-            float(rw.c1), float(rw.c2),
-            float(rw.time.alpha), float(rw.time.beta), float(rw.time.gamma), float(rw.time.delta),
-            float(rw.dist.alpha), float(rw.dist.beta), float(rw.dist.gamma), float(rw.dist.delta),
-        )  # fmt: skip
+    @property
+    def weight_rows(self) -> int:
+        """Rows of the flat weights: robot rows x cells."""
+        return (self.team.size if self.team.per_robot else 1) * self.team.n_cells
+
+    def _run(self, experiment: Experiment, st: State, uniforms: np.ndarray, fixed: np.ndarray, out: EpisodeBatch):
+        m = Model(
+            self.robots, self.candidates, self.arena, self.selector, _reward_params(experiment), _learning(experiment)
+        )
+        nt = self.team.n_terms
+        ws = Walkers.empty(self.team.size, self.weight_rows if self.team.n_cells > 1 else 1, nt)
+        outputs = Outputs(*(getattr(out, name) for name in Outputs._fields))  # the batch's arrays, by name
+        return episodes(m, st, uniforms, fixed, outputs, Work.empty(len(self.candidates.vx)), ws)
 
     def deterministic(self, experiment: Experiment, weights: np.ndarray) -> EpisodeBatch:
-        """The argmin path (``learn.evaluate.deterministic``, Figs. 5-6) for each row of ``weights``
-        (n, 3) or (3,), compiled (:mod:`pathplan_cli.fast.argmin`): row ``i`` of the batch is the path
-        at ``weights[i]``; ``eligibility`` is NaN (not computed). Global weights only."""
-        b = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=float)))
-        if b.ndim != 2 or b.shape[1] != 3:
-            raise PathplanError(f"fast path: deterministic weights must be (n, 3), got {b.shape}")
-        if self.scene.n_cells > 1:
-            raise PathplanError("fast path: the compiled deterministic rollout takes global weights, not a field")
-        out = EpisodeBatch.empty(len(b), self.scene.max_steps)
-        outputs = Outputs(*(getattr(out, name) for name in Outputs._fields))
-        work = Work.empty(len(self.candidates.vx))
-        rp = self._reward_params(experiment)
-        failed = argmin_chunk(self.tables, self.candidates, self.world, rp, b, outputs, work)
+        """The argmin path (``learn.evaluate.deterministic``, Figs. 5-6) for each of ``n`` weight sets,
+        compiled (the loop's argmin mode): row ``i`` of the batch is the episode at ``weights[i]``;
+        ``eligibility`` is NaN (not computed). ``weights``: (n, terms) or (terms,) shared vectors
+        (copied to every weight row), or (n, rows, terms)."""
+        nt, rows = self.team.n_terms, self.weight_rows
+        b = np.asarray(weights, dtype=float)
+        if b.ndim <= 2 and b.shape[-1:] == (nt,):
+            b = np.repeat(np.atleast_2d(b)[:, None, :], rows, axis=1)
+        if b.ndim != 3 or b.shape[1:] != (rows, nt):
+            raise PathplanError(
+                f"fast path: deterministic weights must be (n, {nt}) or (n, {rows}, {nt}), got {b.shape}"
+            )
+        b = np.ascontiguousarray(b)
+        out = self.scene.new_batch(len(b))
+        st = State(np.zeros((rows, nt)), np.zeros((rows, nt)), np.zeros(2))
+        uniforms = np.zeros((0, self.scene.draws))
+        failed = self._run(experiment, st, uniforms, b, out)
         if failed:
             raise PathplanError(
                 f"weights: E_v = b·E is not finite for {failed} of {len(b)} weight vectors "
@@ -182,35 +246,26 @@ class ChunkRunner:
         out.n = len(b)
         return out
 
-    def __call__(self, scene: Scene, experiment: Experiment, state, uniforms: np.ndarray, out: EpisodeBatch) -> None:
+    def __call__(self, scene, experiment: Experiment, state, uniforms: np.ndarray, out: EpisodeBatch) -> None:
         if scene is not self.scene:
             raise PathplanError("fast path: this runner was tabulated for another scene; call make_runner again")
         uniforms = np.ascontiguousarray(uniforms, dtype=float)
         n = uniforms.shape[0]
-        if uniforms.ndim != 2 or uniforms.shape[1] != scene.max_steps:
-            raise PathplanError(f"fast path: uniforms must be (n, {scene.max_steps}), got {uniforms.shape}")
+        if uniforms.ndim != 2 or uniforms.shape[1] != scene.draws:
+            raise PathplanError(f"fast path: uniforms must be (n, {scene.draws}), got {uniforms.shape}")
         if n > out.capacity or out.max_steps != scene.max_steps:
             raise PathplanError(f"fast path: batch buffer too small ({out.capacity} rows) for {n} episodes")
-        lp = experiment.learning
-        rp = self._reward_params(experiment)
-        learning = Learning(
-            float(experiment.policy.temperature),
-            float(lp.epsilon),
-            int(lp.batch),
-            int(lp.baseline),
-            bool(lp.clip_weights),
-        )
+        nt, rows = self.team.n_terms, self.weight_rows
+        if np.size(state.b) != rows * nt:
+            raise PathplanError(
+                f"fast path: weights of shape {np.shape(state.b)}, the scene plans with {rows} rows of {nt} terms"
+            )
         st = State(
-            b=np.ascontiguousarray(state.b, dtype=float).reshape(-1, 3).copy(),
-            grad=np.ascontiguousarray(state.grad, dtype=float).reshape(-1, 3).copy(),
+            b=np.array(state.b, dtype=float).reshape(rows, nt),
+            grad=np.array(state.grad, dtype=float).reshape(rows, nt),
             counters=np.array([state.episode, state.baseline], dtype=float),
         )
-        outputs = Outputs(*(getattr(out, name) for name in Outputs._fields))  # EpisodeBatch's arrays, by name
-        work = Work.empty(len(self.candidates.vx))
-        if len(st.b) != scene.n_cells:
-            raise PathplanError(f"fast path: weights for {len(st.b)} cells, the scene's field has {scene.n_cells}")
-        cells = Cells(scene.cells[0], scene.cells[1], scene.cell(scene.start), np.zeros((len(st.b), 3)))
-        learn_chunk(self.tables, self.candidates, self.world, rp, learning, st, uniforms, outputs, work, cells)
+        self._run(experiment, st, uniforms, np.zeros((0, rows, nt)), out)
         out.n = n
         state.b[:] = st.b.reshape(state.b.shape)  # in place, as apply_update does
         state.grad[:] = st.grad.reshape(state.grad.shape)
@@ -218,11 +273,11 @@ class ChunkRunner:
         state.baseline = float(st.counters[1])
 
 
-def make_runner(scene: Scene, experiment: Experiment | None = None) -> ChunkRunner:
+def make_runner(scene: Scene | TeamScene, experiment: Experiment | None = None) -> ChunkRunner:
     """The compiled chunk runner for ``scene`` (tables built once; see the module docstring).
 
     ``experiment`` is read at every call, not here (the tables depend on the
     scene only); it is accepted for symmetry with ``learn.run``. Raises
-    :class:`~pathplan_cli.errors.PathplanError` when the world cannot be tabulated exactly.
+    :class:`~pathplan_cli.errors.PathplanError` when a robot's world cannot be tabulated exactly.
     """
     return ChunkRunner(scene)

@@ -10,10 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from pathplan_cli.config import Experiment
-from pathplan_cli.core.episode import Episode, rollout
+from pathplan_cli.core.episode import Episode
 from pathplan_cli.core.field import start_field
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.core.team import rollout
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn.reinforce import ChunkRunner, LearnerState, reference_chunk, run
 

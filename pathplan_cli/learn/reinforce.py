@@ -16,7 +16,8 @@ Variants, each off by default (not in the paper):
 A weight field (``objective.weight_field``, Sect. 4.3) makes ``b`` and ``grad``
 ``(C, 3)``, one row per cell, and the eligibility of row ``c`` the sum of
 ``e_k(t)`` over the steps taken in cell ``c``; the rule is the same, row by row.
-A team's per-robot weights (``kind: robot``) are such a field, row ``i`` robot ``i``'s.
+A team's per-robot weights (``kind: robot``) are such a field, row ``i`` robot ``i``'s; a team shares
+one vector otherwise, its eligibility summed over robots (``docs/model.md``, section 13).
 
 Phases per episode: rollout -> reward -> eligibility -> update -> record.
 The loop runs in chunks of episodes; a chunk reads ``rng.random((n, max_steps))``
@@ -32,10 +33,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pathplan_cli.config import Experiment
-from pathplan_cli.core.episode import rollout
-from pathplan_cli.core.field import as_field, start_field
+from pathplan_cli.core.field import start_field
 from pathplan_cli.core.objective import Scene, field_cells
-from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.core.records import EpisodeBatch, pairs
+from pathplan_cli.core.team import TeamEpisode, TeamScene, team_rollout
 
 CHUNK_STEPS = 1_000_000
 """A chunk holds at most this many episode steps (about 40 MB of buffers), or one batch if that is larger."""
@@ -90,11 +91,6 @@ class LearnerState:
         )
 
 
-def episode_elig(state: LearnerState, ep) -> np.ndarray:
-    """The eligibility the update uses: ``sum_t e_k(t)`` (3,), or per cell (C, 3) for a field."""
-    return ep.eligibility if state.b.ndim == 1 else ep.cell_eligibility
-
-
 def apply_update(state: LearnerState, R: float, elig: np.ndarray, experiment: Experiment) -> None:
     """Accumulate one episode's ``(R - Rbar) * sum_t e_k(t)`` and update ``b`` at the end of a batch."""
     lp = experiment.learning
@@ -113,34 +109,59 @@ def apply_update(state: LearnerState, R: float, elig: np.ndarray, experiment: Ex
 
 
 def reference_chunk(
-    scene: Scene, experiment: Experiment, state: LearnerState, uniforms: np.ndarray, out: EpisodeBatch
+    scene: Scene | TeamScene, experiment: Experiment, state: LearnerState, uniforms: np.ndarray, out: EpisodeBatch
 ) -> None:
-    """Run ``len(uniforms)`` learning episodes with the readable NumPy rollout, filling ``out``.
+    """Run ``len(uniforms)`` learning episodes with the readable NumPy rollout, filling ``out``:
+    rollout -> reward -> eligibility -> update -> record, for a robot alone (a team of one) or a team.
 
-    The definition the compiled kernel must match (:func:`pathplan_cli.fast.chunk.learn_chunk`).
+    The definition the compiled loop must match (:mod:`pathplan_cli.fast.loop`).
     """
+    team = scene if isinstance(scene, TeamScene) else TeamScene.alone(scene)
     T = experiment.policy.temperature
     out.n = len(uniforms)
-    c0 = scene.cell(scene.start)  # a field run records the weights of the start's cell
+    c0 = team.robots[0].cell(team.robots[0].start) if team.n_cells > 1 else 0  # the record's weights: robot 0's
     for i, u in enumerate(uniforms):
         out.index[i] = state.episode
-        out.b_before[i] = as_field(state.b)[c0]
-        ep = rollout(scene, state.b, T, experiment.reward, u)  # rollout, reward, eligibility
-        apply_update(state, ep.R, episode_elig(state, ep), experiment)  # update
-        n = ep.steps  # record
-        out.steps[i] = n
-        out.positions[i, : n + 1] = ep.positions
-        out.velocities[i, :n] = ep.velocities
-        out.collided[i] = False
-        out.collided[i, np.array(ep.collision_steps, dtype=int) - 1] = True
-        out.arrived[i] = ep.arrived
-        out.min_clearance[i] = ep.min_clearance
-        out.R[i], out.R_time[i], out.R_dist[i] = ep.R, ep.R_time, ep.R_dist
-        out.eligibility[i] = ep.eligibility
-        out.b_after[i] = as_field(state.b)[c0]
+        out.b_before[i] = team.rows(state.b)[0, c0]
+        ep = team_rollout(team, state.b, T, experiment.reward, u)  # rollout, reward, eligibility
+        apply_update(state, ep.R, ep.gradient, experiment)  # update
+        record(out, i, ep)
+        out.b_after[i] = team.rows(state.b)[0, c0]
 
 
-ChunkRunner = Callable[[Scene, Experiment, LearnerState, np.ndarray, EpisodeBatch], None]
+def record(out: EpisodeBatch, i: int, ep: TeamEpisode) -> None:
+    """Row ``i`` of ``out`` from one episode (every robot's arrays, then the team's)."""
+    n = ep.steps
+    out.steps[i] = n
+    out.collided[i] = False
+    for r, rob in enumerate(ep.robots):
+        m = rob.steps
+        out.robot_steps[i, r] = m
+        out.robot_positions[i, r, : m + 1] = rob.positions
+        out.robot_positions[i, r, m + 1 :] = rob.positions[-1]  # an arrived robot stays put
+        out.robot_velocities[i, r] = 0.0
+        out.robot_velocities[i, r, :m] = rob.velocities
+        out.robot_collided[i, r] = False
+        out.robot_collided[i, r, np.array(rob.collision_steps, dtype=int) - 1] = True
+        out.collided[i] |= out.robot_collided[i, r]
+        out.robot_arrived[i, r] = rob.arrived
+        out.robot_min_clearance[i, r] = rob.min_clearance
+        out.robot_R[i, r], out.robot_R_time[i, r], out.robot_R_dist[i, r] = rob.R, rob.R_time, rob.R_dist
+    out.pair_collided[i] = False
+    index = {p: q for q, p in enumerate(pairs(len(ep.robots)))}
+    for a, b, t in ep.pair_collisions:
+        out.pair_collided[i, index[(a, b)], t - 1] = True
+        out.collided[i, t - 1] = True
+    out.min_robot_distance[i] = ep.min_robot_distance
+    out.positions[i, : n + 1] = out.robot_positions[i, 0, : n + 1]  # robot 0's, standing still once arrived
+    out.velocities[i, :n] = out.robot_velocities[i, 0, :n]
+    out.arrived[i] = ep.arrived
+    out.min_clearance[i] = min(rob.min_clearance for rob in ep.robots)
+    out.R[i], out.R_time[i], out.R_dist[i] = ep.R, ep.R_time, ep.R_dist
+    out.eligibility[i] = ep.eligibility
+
+
+ChunkRunner = Callable[[Scene | TeamScene, Experiment, LearnerState, np.ndarray, EpisodeBatch], None]
 
 
 def run(

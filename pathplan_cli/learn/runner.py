@@ -11,9 +11,8 @@ from pathplan_cli.config import Experiment
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.team import TeamScene
 from pathplan_cli.errors import PathplanError
-from pathplan_cli.fast import TeamRunner, make_runner
+from pathplan_cli.fast import make_runner
 from pathplan_cli.learn.reinforce import reference_chunk
-from pathplan_cli.learn.team import team_chunk
 
 SLOWER = "using the NumPy reference loop instead (about 100x slower)"
 
@@ -52,14 +51,12 @@ def why_slow(scene: Scene | TeamScene, err: PathplanError) -> str:
 
 
 def runner_for(scene: Scene | TeamScene, experiment: Experiment) -> tuple[Callable, str | None]:
-    """The compiled runner where the world allows it, else the NumPy reference
-    (for a team: :class:`pathplan_cli.fast.TeamRunner`, else :func:`pathplan_cli.learn.team.team_chunk`).
+    """The compiled runner where the world allows it (a robot alone or a team), else the NumPy reference.
 
     Returns ``(runner, note)``; ``note`` says in the world's terms why the slow
     reference is used, ``None`` otherwise.
     """
-    team = isinstance(scene, TeamScene)
     try:
-        return (TeamRunner(scene) if team else make_runner(scene, experiment)), None
+        return make_runner(scene, experiment), None
     except PathplanError as err:
-        return (team_chunk if team else reference_chunk), f"{why_slow(scene, err)}; {SLOWER}"
+        return reference_chunk, f"{why_slow(scene, err)}; {SLOWER}"

@@ -14,12 +14,11 @@ import numpy as np
 from pathplan_cli.config import Experiment
 from pathplan_cli.core.records import TeamBatch, pairs
 from pathplan_cli.core.team import TeamEpisode, TeamScene
-from pathplan_cli.learn.reinforce import ChunkRunner, LearnerState, run
-from pathplan_cli.learn.team import team_chunk
+from pathplan_cli.learn.reinforce import ChunkRunner, LearnerState, reference_chunk, run
 
 
 def team_episodes(
-    team: TeamScene, experiment: Experiment, weights, episodes: int, seed: int, runner: ChunkRunner = team_chunk
+    team: TeamScene, experiment: Experiment, weights, episodes: int, seed: int, runner: ChunkRunner = reference_chunk
 ) -> dict[str, np.ndarray]:
     """One row per stochastic episode at fixed ``weights``: R, arrived (all), rr (a robot-robot
     collision), ro (a robot-obstacle collision), makespan, sum_arrival (NaN unless all

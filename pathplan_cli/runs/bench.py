@@ -1,4 +1,4 @@
-"""Throughput of the compiled learning loop (:func:`pathplan_cli.fast.chunk.learn_chunk`).
+"""Throughput of the compiled learning loop (:func:`pathplan_cli.fast.loop.episodes`).
 
 :func:`bench_learn` warms the kernel up (compile or cache load excluded), then
 times ``repeats`` chunks of ``episodes`` learning episodes, each from the
