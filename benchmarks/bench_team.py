@@ -6,16 +6,15 @@ far side (antipodal, turned by half the robots' spacing so that no goal lies on 
 start), candidates with v_max = 15 (K = 709, as fig1's), max_steps 60. R >= 2 run
 ``experiments/team.yaml`` (with the repulsion term); R = 1 runs it without
 interaction terms, so that it does the one-robot kernel's work, and is compared
-with the one-robot kernel (``pathplan_cli.fast.make_runner``) on the same robot
-written in the classic format, from the package found on ``--base`` (e.g. the
-commit this branch started from, ``git archive 73b4e57 | tar -x -C /tmp/base``)
-or this one.
+as a one-robot world. With ``--base`` (a tree from before the package was renamed,
+e.g. ``mkdir /tmp/old && git archive cf4c567 | tar -x -C /tmp/old``), every case runs
+in that tree's package ``pathplan`` too, alternating with this tree's, side by side.
 
 One process (``--once``) builds the runner, warms it up (compile or cache load
 excluded), times ``--repeats`` chunks of ``--episodes`` learning episodes from the
 initial state on its thread's CPU time and prints the least: episodes per CPU
 second and ns per robot-candidate-step (CPU time / (sum of the robots' steps * K)).
-The driver alternates the processes (classic, team R = 1, then R = 2, 4, 8),
+The driver alternates the processes (one robot, then R = 2, 4, 8; old then new),
 ``--processes`` of each, and prints each one's median: the machine is shared, so
 only alternating processes compare fairly.
 """
@@ -63,43 +62,33 @@ def classic_doc() -> dict:
     return {**d, **r, "name": "bench_circle_classic"}
 
 
-def once(mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
+def once(package: str, mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
+    """One process: ``package`` is ``pathplan_cli`` (this tree) or ``pathplan`` (a tree from before the
+    rename, found on ``--base``: its one-robot and team kernels)."""
+    import importlib
+
     import numpy as np
 
-    from pathplan_cli.config import Experiment, load_world, parse
-    from pathplan_cli.learn.reinforce import LearnerState
-
+    cfg = importlib.import_module(f"{package}.config")
+    fast = importlib.import_module(f"{package}.fast")
+    LearnerState = importlib.import_module(f"{package}.learn.reinforce").LearnerState
     data = yaml.safe_load((ROOT / "experiments" / "team.yaml").read_text())
     if mode != "team" or R == 1:  # one robot: no interaction terms (the one-robot kernel's work),
         data["objective"].pop("interaction", None)  # and a file the base package can read
         data["reward"].pop("team", None)
-    exp = parse(Experiment, data, "experiments/team.yaml")
+    exp = cfg.parse(cfg.Experiment, data, "experiments/team.yaml")
     path = tmp / f"{mode}_{R}.yaml"
     path.write_text(yaml.safe_dump(classic_doc() if mode == "classic" else world_doc(R)))
-    world = load_world(path)
+    world = cfg.load_world(path)
     if mode == "classic":
-        from pathplan_cli.core.objective import Scene
-        from pathplan_cli.fast import make_runner
-
-        scene = Scene.build(world, exp)
-        runner = make_runner(scene)
-        K = len(scene.candidates)
-        steps_of = lambda batch: int(batch.steps[: batch.n].sum())  # noqa: E731
+        scene = importlib.import_module(f"{package}.core.objective").Scene.build(world, exp)
+        runner = fast.make_runner(scene)
     else:
-        from pathplan_cli.core.team import TeamScene
-        from pathplan_cli.fast import make_runner
-
-        scene = TeamScene.build(world, exp)
-        runner = make_runner(scene)
-        K = len(scene.candidates)
-        steps_of = lambda batch: int(batch.robot_steps[: batch.n].sum())  # noqa: E731
-    buf = scene.new_batch(episodes) if hasattr(scene, "new_batch") else None
-    if buf is None:
-        from pathplan_cli.core.records import EpisodeBatch
-
-        buf = EpisodeBatch.empty(episodes, scene.max_steps)
-    draws = getattr(scene, "draws", scene.max_steps)
-    u = np.random.default_rng(0).random((episodes, draws))
+        scene = importlib.import_module(f"{package}.core.team").TeamScene.build(world, exp)
+        runner = getattr(fast, "TeamRunner", fast.make_runner)(scene)
+    K = len(scene.candidates)
+    buf = scene.new_batch(episodes)
+    u = np.random.default_rng(0).random((episodes, scene.draws))
     runner(scene, exp, LearnerState.start(exp), u[:10], buf)  # warm-up: compile or load the cache
     best = None
     for _ in range(repeats):
@@ -107,51 +96,51 @@ def once(mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
         t0 = time.thread_time()
         runner(scene, exp, st, u, buf)
         cpu = time.thread_time() - t0
-        steps = steps_of(buf)
+        steps = int(buf.robot_steps[: buf.n].sum()) if mode == "team" else int(buf.steps[: buf.n].sum())
         if best is None or cpu < best[0]:
             best = (cpu, steps)
     cpu, steps = best
-    return {"mode": mode, "R": R, "K": K, "episodes_per_s": episodes / cpu, "ns_per_robot_candidate_step": cpu / (steps * K) * 1e9,
-            "robot_steps_per_episode": steps / episodes}  # fmt: skip
+    return {"package": package, "mode": mode, "R": R, "K": K, "episodes_per_s": episodes / cpu,
+            "ns_per_robot_candidate_step": cpu / (steps * K) * 1e9, "robot_steps_per_episode": steps / episodes}  # fmt: skip
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--once", nargs=2, metavar=("MODE", "R"), help="one measurement: classic|team and R")
+    ap.add_argument("--once", nargs=3, metavar=("PACKAGE", "MODE", "R"), help="one measurement")
     ap.add_argument("--episodes", type=int, default=2000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--processes", type=int, default=5)
-    ap.add_argument("--base", type=Path, help="the package to time the one-robot kernel from (default: this one)")
+    ap.add_argument("--base", type=Path, help="a tree from before the rename, to time its kernels beside this one's")
     a = ap.parse_args()
     if a.once:
         with tempfile.TemporaryDirectory() as tmp:
-            print(json.dumps(once(a.once[0], int(a.once[1]), a.episodes, a.repeats, Path(tmp))))
+            print(json.dumps(once(a.once[0], a.once[1], int(a.once[2]), a.episodes, a.repeats, Path(tmp))))
         return
+    packages = ["pathplan"] if a.base is not None else []
+    packages.append("pathplan_cli")
     runs: dict[str, list[dict]] = {}
-    plan = [("classic", 1), ("team", 1)]
-    for p in range(a.processes):
-        for mode, R in plan + ([("team", 2), ("team", 4), ("team", 8)] if p < a.processes else []):
-            env = dict(os.environ)
-            if mode == "classic" and a.base is not None:
-                env["PYTHONPATH"] = str(a.base)
-            cmd = [sys.executable, __file__, "--once", mode, str(R), "--episodes", str(a.episodes // (R if R > 2 else 1)),
-                   "--repeats", str(a.repeats)]  # fmt: skip
-            res = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=str(a.base or ROOT), check=True)
-            r = json.loads(res.stdout.strip().splitlines()[-1])
-            runs.setdefault(f"{mode} R={R}", []).append(r)
-            print(
-                f"  {mode} R={R}: {r['ns_per_robot_candidate_step']:.2f} ns, {r['episodes_per_s']:,.0f} ep/s",
-                flush=True,
-            )
+    plan = [("classic", 1), ("team", 2), ("team", 4), ("team", 8)]
+    for _ in range(a.processes):
+        for mode, R in plan:
+            for package in packages:  # side by side: old, then new, for every case
+                env = dict(os.environ)
+                if package == "pathplan":
+                    env["PYTHONPATH"] = str(a.base)
+                cmd = [sys.executable, __file__, "--once", package, mode, str(R), "--episodes",
+                       str(a.episodes // (R if R > 2 else 1)), "--repeats", str(a.repeats)]  # fmt: skip
+                res = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
+                r = json.loads(res.stdout.strip().splitlines()[-1])
+                runs.setdefault(f"{package} {mode} R={R}", []).append(r)
+                print(f"  {package} {mode} R={R}: {r['ns_per_robot_candidate_step']:.2f} ns", flush=True)
     print(f"\n{a.processes} alternating processes each, load average {os.getloadavg()[0]:.2f} at the end")
-    print("| loop | robots R | episodes per CPU s | ns per robot-candidate-step | robot steps per episode |")
-    print("| --- | --- | --- | --- | --- |")
-    for name, rs in runs.items():
+    print("| package | loop | robots R | episodes per CPU s | ns per robot-candidate-step | robot steps per episode |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for rs in runs.values():
         ns = [r["ns_per_robot_candidate_step"] for r in rs]
         eps = [r["episodes_per_s"] for r in rs]
-        label = "one-robot kernel (classic world)" if name.startswith("classic") else "team kernel"
-        print(f"| {label} | {rs[0]['R']} | {statistics.median(eps):,.0f} | {statistics.median(ns):.2f} "
-              f"(min {min(ns):.2f}, max {max(ns):.2f}) | {rs[0]['robot_steps_per_episode']:.1f} |")  # fmt: skip
+        loop = "one robot (classic world)" if rs[0]["mode"] == "classic" else "team"
+        print(f"| {rs[0]['package']} | {loop} | {rs[0]['R']} | {statistics.median(eps):,.0f} | "
+              f"{statistics.median(ns):.2f} (min {min(ns):.2f}, max {max(ns):.2f}) | {rs[0]['robot_steps_per_episode']:.1f} |")  # fmt: skip
 
 
 if __name__ == "__main__":

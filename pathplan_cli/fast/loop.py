@@ -5,14 +5,13 @@ One kernel, :func:`episodes`, runs the reference's phases for every episode - ro
 (:class:`~pathplan_cli.fast.structs.Model`):
 
 * the rollout is :func:`pathplan_cli.core.team.team_rollout`: at step ``t`` every robot
-  that has not arrived chooses against the others' positions at ``t``
-  (:func:`choose`, by the pieces of :mod:`pathplan_cli.fast.step`, Eq. 1-7 and the
-  interaction columns), then all move at once (:func:`move`) and robot-robot contacts are
-  the closest approach of two linearly moving centres (:func:`contacts`); it sums each
-  robot's eligibility ``sum_t e_k(t)`` (Eq. 14-15) on the way;
-* :func:`finish` scores the robots (:func:`pathplan_cli.fast.learning.reward`, Sect. 4.1),
-  combines them (mean or worst), updates the weights
-  (:func:`pathplan_cli.fast.learning.update`, Eq. 16) and fills the record.
+  that has not arrived chooses against the others' positions at ``t`` (choose: the pieces
+  of :mod:`pathplan_cli.fast.step`, Eq. 1-7 and the interaction columns), then all move at
+  once (move) and robot-robot contacts are the closest approach of two linearly moving
+  centres (contacts); it sums each robot's eligibility ``sum_t e_k(t)`` (Eq. 14-15) on the way;
+* then every robot's reward (:func:`pathplan_cli.fast.learning.reward`, Sect. 4.1), the
+  team's (mean or worst), the update (:func:`pathplan_cli.fast.learning.update`, Eq. 16)
+  and the record.
 
 The deterministic argmin (the paper's Figs. 5-6) is a mode of the same loop: given
 ``fixed`` weights, one episode per row, every robot takes the first minimiser of
@@ -28,8 +27,11 @@ reference to ~1e-12 relative in the tests, and a sampled action can differ only 
 collisions and arrivals agree exactly in the tests (``tests/test_kernels.py``,
 ``tests/test_team_kernel.py``).
 
-The helpers are inlined into the loop (``inline="always"``): called per robot step with
-the structures' arrays they would cost an atomic incref and decref per array.
+The phases are written out in one function, the structures unpacked once per chunk: as
+functions taking the structures (inlined or not), every array taken out of a structure costs
+an atomic incref and decref per robot step; that made the loop 1.5x slower on fig1
+(``benchmarks/bench_kernel_cpu.py``). The pieces that take arrays as arguments (borrowed,
+no reference counting) stay functions.
 """
 
 from __future__ import annotations
@@ -59,254 +61,6 @@ from pathplan_cli.fast.step import (
 )
 
 seg_distance = njit(cache=True, nogil=True)(planar.point_segment_distance)
-INLINE = dict(cache=True, nogil=True, inline="always")
-
-
-@njit(**INLINE)
-def begin(m, b, counters, e, fixed_mode, out, ws):
-    """Episode ``e``'s record header and every robot at its start; returns the closest two centres."""
-    rb, sel = m.robots, m.sel
-    R, nt, S = len(rb.nx), b.shape[1], m.arena.max_steps
-    out.index[e] = e if fixed_mode else int(counters[0])
-    c0 = weight_row(sel, 0, rb.start[0, 0], rb.start[0, 1])  # the record's weights: robot 0's at its start
-    for k in range(nt):
-        out.b_before[e, k] = b[c0, k]
-    for q in range(S):
-        out.collided[e, q] = False
-    for i in range(R):
-        ws.rx[i], ws.ry[i] = rb.start[i, 0], rb.start[i, 1]
-        ws.pvx[i], ws.pvy[i] = rb.v0[i, 0], rb.v0[i, 1]
-        ws.ix[i], ws.iy[i] = rb.sx[i], rb.sy[i]
-        ws.dgr[i], _ = lookup(rb.dg, rb.ec, rb.tb[i], rb.nx[i], rb.ny[i], ws.ix[i], ws.iy[i], ws.rx[i], ws.ry[i],
-                              rb.goal[i, 0], rb.goal[i, 1], m.arena.D_clsn)  # fmt: skip
-        ws.clear[i] = rb.dist_start[i]
-        ws.rclear[i] = np.inf
-        ws.arrived[i] = ws.dgr[i] <= rb.goal_radius[i]
-        ws.steps[i] = 0
-        for k in range(nt):
-            ws.el[i, k] = 0.0
-        out.robot_positions[e, i, 0, 0] = ws.rx[i]
-        out.robot_positions[e, i, 0, 1] = ws.ry[i]
-        if R > 1:  # a robot alone: these are the episode's, written as it moves
-            for q in range(S):
-                out.robot_collided[e, i, q] = False
-                out.robot_velocities[e, i, q, 0] = 0.0
-                out.robot_velocities[e, i, q, 1] = 0.0
-    for r in range(ws.ce.shape[0]):
-        for k in range(nt):
-            ws.ce[r, k] = 0.0
-    for p in range(out.pair_collided.shape[1]):
-        for q in range(S):
-            out.pair_collided[e, p, q] = False
-    mind = np.inf
-    for i in range(R):
-        for j in range(i + 1, R):
-            dd = math.hypot(ws.rx[i] - ws.rx[j], ws.ry[i] - ws.ry[j])
-            mind = min(mind, dd)
-            gp = max(dd - rb.rho[i] - rb.rho[j], 0.0)
-            ws.rclear[i] = min(ws.rclear[i], gp)
-            ws.rclear[j] = min(ws.rclear[j], gp)
-    return mind
-
-
-@njit(**INLINE)
-def choose(m, b, i, u, fixed_mode, wk, ws):
-    """Robot ``i``'s candidate at this step: ``E_v`` of all K (Eq. 1-5 and the interaction columns,
-    in the order of ``objective.energy``), then the argmin (``fixed_mode``) or the Boltzmann draw
-    with uniform ``u`` among the survivors (Eq. 7), adding its eligibility (Eq. 14-15) to ``ws.el[i]``
-    and to its weight row's ``ws.ce``. Returns the candidate, or -1 where ``E_v`` is not finite."""
-    rb, cand, inter = m.robots, m.cand, m.arena.inter
-    K, nv, nt = cand.vx.shape[0], cand.nv, b.shape[1]
-    has_rep, has_att = inter[0] > 0, inter[3] > 0
-    T = m.lp.T
-    q = weight_row(m.sel, i, ws.rx[i], ws.ry[i])  # b(r_t) of robot i (Sect. 4.3, section 13)
-    b0, b1, b2 = b[q, 0], b[q, 1], b[q, 2]
-    lo, nx, ny = rb.tb[i], rb.nx[i], rb.ny[i]
-    ix, iy = ws.ix[i], ws.iy[i]
-    fast = nv <= ix < nx - nv and nv <= iy < ny - nv
-    base = lo + (ix - nv) * ny + iy
-    if fast:
-        energy_window(rb.dg, rb.ec, ny, base, ws.dgr[i], ws.pvx[i], ws.pvy[i], b0, b1, b2, cand.col_vx, cand.col_h,
-                      cand.col_k0, cand.vy, wk.Ev)  # fmt: skip
-    else:
-        terms_slow(rb.dg, rb.ec, lo, nx, ny, ix, iy, ws.rx[i], ws.ry[i], rb.goal[i, 0], rb.goal[i, 1], m.arena.D_clsn,
-                   ws.dgr[i], ws.pvx[i], ws.pvy[i], b0, b1, b2, cand.ix, cand.iy, cand.vx, cand.vy, wk.Eg, wk.Es,
-                   wk.Ec, wk.Ev)  # fmt: skip
-    if has_rep or has_att:
-        brep = b[q, 3] if has_rep else 0.0
-        batt = b[q, nt - 1] if has_att else 0.0
-        interaction(i, ws.rx[i], ws.ry[i], ws.px, ws.py, rb.rho, inter, cand.vx, cand.vy, wk.Erep, wk.Eatt)
-        for k in range(K):
-            if has_rep:
-                wk.Ev[k] = wk.Ev[k] + wk.Erep[k] * brep
-            if has_att:
-                wk.Ev[k] = wk.Ev[k] + wk.Eatt[k] * batt
-    mn = min_lanes(wk.Ev)
-    if fixed_mode:
-        return first_min(wk.Ev, K, mn)
-    n = survivors(wk.Ev, K, mn, EXP_CUT * T, wk.ks, wk.d)
-    survivor_terms(wk.ks, n, fast, rb.dg, rb.ec, base, rb.off[i], ws.dgr[i], ws.pvx[i], ws.pvy[i], cand.vx, cand.vy,
-                   wk.Eg, wk.Es, wk.Ec, wk.cg, wk.cs, wk.cc, wk.d)  # fmt: skip
-    nb = (n + 3) // 4
-    if has_rep or has_att:
-        for j in range(4 * nb):
-            wk.cr[j] = wk.Erep[wk.ks[j]] if j < n and has_rep else 0.0
-            wk.ca[j] = wk.Eatt[wk.ks[j]] if j < n and has_att else 0.0
-    weights(wk.d, 1.0 / T, 4 * nb, wk.w, wk.wbits, wk.wscale)  # Eq. (7), unnormalised
-    total, sg, ss, sc = sums(wk.w, wk.cg, wk.cs, wk.cc, nb, wk.blk)
-    sr = 0.0
-    sa = 0.0
-    if has_rep or has_att:
-        for j in range(4 * nb):
-            sr += wk.w[j] * wk.cr[j]
-            sa += wk.w[j] * wk.ca[j]
-    j = draw(wk.w, wk.blk, nb, n, u * total)
-    e0 = -(wk.cg[j] - sg / total) / T  # Eq. (14)-(15)
-    e1 = -(wk.cs[j] - ss / total) / T
-    e2 = -(wk.cc[j] - sc / total) / T
-    ws.el[i, 0] += e0
-    ws.el[i, 1] += e1
-    ws.el[i, 2] += e2
-    if ws.ce.shape[0] > 1:
-        ws.ce[q, 0] += e0
-        ws.ce[q, 1] += e1
-        ws.ce[q, 2] += e2
-    c = 3
-    if has_rep:
-        er = -(wk.cr[j] - sr / total) / T
-        ws.el[i, c] += er
-        if ws.ce.shape[0] > 1:
-            ws.ce[q, c] += er
-        c += 1
-    if has_att:
-        ea = -(wk.ca[j] - sa / total) / T
-        ws.el[i, c] += ea
-        if ws.ce.shape[0] > 1:
-            ws.ce[q, c] += ea
-    return np.int64(wk.ks[j])
-
-
-@njit(**INLINE)
-def move(m, i, t, e, out, ws):
-    """Robot ``i`` takes its chosen candidate: ``r_{t+1} = r_t + v``, the segment's clearance (skipped
-    where the Lipschitz bound proves it can neither collide nor lower ``d_min``), the record, arrival."""
-    rb, cand, ar = m.robots, m.cand, m.arena
-    k = ws.chosen[i]
-    lo, nx, ny = rb.tb[i], rb.nx[i], rb.ny[i]
-    vx, vy = cand.vx[k], cand.vy[k]
-    rx, ry = ws.rx[i], ws.ry[i]
-    nrx, nry = rx + vx, ry + vy
-    ixn, iyn = ws.ix[i] + cand.ix[k], ws.iy[i] + cand.iy[k]
-    # Dist is 1-Lipschitz, so the segment's clearance is at least min(Dist(r), Dist(r')) - |v|/2:
-    # when that already exceeds the path's clearance so far, the segment can neither collide nor lower d_min.
-    bound = min(dist_at(rb.dist, lo, nx, ny, ws.ix[i], ws.iy[i]), dist_at(rb.dist, lo, nx, ny, ixn, iyn))
-    bound -= 0.5 * math.sqrt(vx * vx + vy * vy) + 1e-9 * (1.0 + bound)
-    if not (bound > ws.clear[i] and bound > 0.0):
-        seg = segment_clearance(rx, ry, nrx, nry, ar.W, ar.H, rb.rho[i], ar.poly_x, ar.poly_y, ar.poly_off,
-                                ar.circles)  # fmt: skip
-        ws.clear[i] = min(ws.clear[i], seg)
-        if seg <= 0.0:
-            out.robot_collided[e, i, t] = True
-            out.collided[e, t] = True
-    out.robot_velocities[e, i, t, 0] = vx
-    out.robot_velocities[e, i, t, 1] = vy
-    out.robot_positions[e, i, t + 1, 0] = nrx
-    out.robot_positions[e, i, t + 1, 1] = nry
-    ws.rx[i], ws.ry[i] = nrx, nry
-    ws.ix[i], ws.iy[i] = ixn, iyn
-    ws.pvx[i], ws.pvy[i] = vx, vy
-    ws.steps[i] += 1
-    ws.dgr[i], _ = lookup(rb.dg, rb.ec, lo, nx, ny, ixn, iyn, nrx, nry, rb.goal[i, 0], rb.goal[i, 1], ar.D_clsn)
-    ws.arrived[i] = ws.dgr[i] <= rb.goal_radius[i]
-
-
-@njit(**INLINE)
-def contacts(m, t, e, mind, out, ws):
-    """Robot-robot contacts on the step just taken (``t - 1 -> t``) for every pair with a mover; returns
-    the closest two centres came so far."""
-    rho, R = m.robots.rho, len(m.robots.nx)
-    p = 0
-    for i in range(R):
-        for j in range(i + 1, R):
-            if ws.active[i] or ws.active[j]:
-                dd = seg_distance(0.0, 0.0, ws.px[i] - ws.px[j], ws.py[i] - ws.py[j], ws.rx[i] - ws.rx[j],
-                                  ws.ry[i] - ws.ry[j])  # fmt: skip
-                mind = min(mind, dd)
-                gp = dd - rho[i] - rho[j]
-                ws.rclear[i] = min(ws.rclear[i], max(gp, 0.0))
-                ws.rclear[j] = min(ws.rclear[j], max(gp, 0.0))
-                if gp <= 0.0:
-                    out.pair_collided[e, p, t - 1] = True
-                    out.collided[e, t - 1] = True
-            p += 1
-    return mind
-
-
-@njit(**INLINE)
-def finish(m, st, b, e, fixed_mode, mind, out, ws):
-    """Every robot's reward and the team's (mean or worst), the update (Eq. 16), the record."""
-    rb, S = m.robots, m.arena.max_steps
-    R, nt = len(rb.nx), b.shape[1]
-    for i in range(R):
-        ws.Rs[i, 0], ws.Rs[i, 1], ws.Rs[i, 2] = reward(m.rp, ws.steps[i], ws.arrived[i], min(ws.clear[i], ws.rclear[i]))
-    if m.arena.worst:
-        w = 0
-        for i in range(1, R):
-            if ws.Rs[i, 0] < ws.Rs[w, 0]:
-                w = i
-        Rt, Rtt, Rtd = ws.Rs[w, 0], ws.Rs[w, 1], ws.Rs[w, 2]
-    else:
-        Rt = Rtt = Rtd = 0.0
-        for i in range(R):
-            Rt += ws.Rs[i, 0]
-            Rtt += ws.Rs[i, 1]
-            Rtd += ws.Rs[i, 2]
-        Rt, Rtt, Rtd = Rt / R, Rtt / R, Rtd / R
-    for k in range(nt):  # the robots' eligibilities summed in robot order
-        ws.tot[0, k] = ws.el[0, k]
-    for i in range(1, R):
-        for k in range(nt):
-            ws.tot[0, k] += ws.el[i, k]
-    if not fixed_mode:  # each weight row's eligibility: per cell, per robot, or the team's sum
-        update(
-            m.lp,
-            st.b,
-            st.grad,
-            st.counters,
-            Rt,
-            ws.ce if ws.ce.shape[0] > 1 else (ws.el if m.sel.per_robot else ws.tot),
-        )
-    n_steps = 0
-    all_arrived = True
-    minc = np.inf
-    for i in range(R):
-        n_steps = max(n_steps, ws.steps[i])
-        all_arrived = all_arrived and ws.arrived[i]
-        out.robot_steps[e, i] = ws.steps[i]
-        out.robot_arrived[e, i] = ws.arrived[i]
-        out.robot_min_clearance[e, i] = min(ws.clear[i], ws.rclear[i])
-        minc = min(minc, out.robot_min_clearance[e, i])
-        out.robot_R[e, i], out.robot_R_time[e, i], out.robot_R_dist[e, i] = ws.Rs[i, 0], ws.Rs[i, 1], ws.Rs[i, 2]
-        for q in range(ws.steps[i] + 1, S + 1):  # an arrived robot stays put
-            out.robot_positions[e, i, q, 0] = ws.rx[i]
-            out.robot_positions[e, i, q, 1] = ws.ry[i]
-    if R > 1:  # the episode's path: robot 0's, standing still once arrived
-        for q in range(n_steps + 1):
-            out.positions[e, q, 0] = out.robot_positions[e, 0, q, 0]
-            out.positions[e, q, 1] = out.robot_positions[e, 0, q, 1]
-        for q in range(n_steps):
-            out.velocities[e, q, 0] = out.robot_velocities[e, 0, q, 0]
-            out.velocities[e, q, 1] = out.robot_velocities[e, 0, q, 1]
-    out.steps[e] = n_steps
-    out.arrived[e] = all_arrived
-    out.min_clearance[e] = minc
-    out.min_robot_distance[e] = mind
-    out.R[e], out.R_time[e], out.R_dist[e] = Rt, Rtt, Rtd
-    c0 = weight_row(m.sel, 0, rb.start[0, 0], rb.start[0, 1])
-    bb = b if fixed_mode else st.b
-    for k in range(nt):
-        out.eligibility[e, k] = math.nan if fixed_mode else ws.tot[0, k]
-        out.b_after[e, k] = bb[c0, k]
 
 
 @njit(cache=True, nogil=True)
@@ -317,36 +71,266 @@ def episodes(m, st, uniforms, fixed, out, wk, ws):
     Learning (``fixed`` empty): ``len(uniforms)`` episodes at the learner's weights ``st.b``
     (mutated, with ``st.grad`` and ``st.counters``), robot ``i`` at step ``t`` drawing with
     ``uniforms[e, t * R + i]``. Argmin mode: one deterministic episode per row of ``fixed``
-    (n, rows, terms), nothing learned."""
-    R, S = len(m.robots.nx), m.arena.max_steps
+    (n, rows, terms), nothing learned. ``wk`` and ``ws`` are scratch (Work, Walkers)."""
+    # the structures, unpacked once (see the module docstring)
+    sel, rp, lp = m.sel, m.rp, m.lp
+    rb, cand, ar = m.robots, m.cand, m.arena
+    dg, ec, dist, tb, tnx, tny = rb.dg, rb.ec, rb.dist, rb.tb, rb.nx, rb.ny
+    start, goal, v0, goal_radius, rho, dist_start, offs = (
+        rb.start,
+        rb.goal,
+        rb.v0,
+        rb.goal_radius,
+        rb.rho,
+        rb.dist_start,
+        rb.off,
+    )
+    cvx, cvy, cix, ciy, nv = cand.vx, cand.vy, cand.ix, cand.iy, cand.nv
+    col_vx, col_h, col_k0 = cand.col_vx, cand.col_h, cand.col_k0
+    W, H, poly_x, poly_y, poly_off, circles = ar.W, ar.H, ar.poly_x, ar.poly_y, ar.poly_off, ar.circles
+    S, D_clsn, inter, worst = ar.max_steps, ar.D_clsn, ar.inter, ar.worst
+    Eg, Es, Ec, Ev, ks, cg, cs, cc, d, w, blk, wbits, wscale, Erep, Eatt, cr, ca = wk
+    rx, ry, px, py, pvx, pvy, lx, ly, dgr, clear, rclear, arrived, active, chosen, steps, el, ce, tot, Rs = ws
+    pos, vel, coll, r_pos, r_vel, r_coll = (
+        out.positions,
+        out.velocities,
+        out.collided,
+        out.robot_positions,
+        out.robot_velocities,
+        out.robot_collided,
+    )
+    pair_coll = out.pair_collided
+    counters = st.counters
+    R, K, nt = len(tnx), cvx.shape[0], st.b.shape[1]
+    has_rep, has_att = inter[0] > 0, inter[3] > 0
+    per_cell = ce.shape[0] > 1  # a step field: each weight row's eligibility summed per cell
+    T = lp.T
+    dcut = EXP_CUT * T
+    inv_T = 1.0 / T
     fixed_mode = fixed.shape[0] > 0
+    c0 = weight_row(sel, 0, start[0, 0], start[0, 1])  # the record's weights: robot 0's at its start
     failed = 0
     for e in range(fixed.shape[0] if fixed_mode else uniforms.shape[0]):
         b = fixed[e] if fixed_mode else st.b
-        mind = begin(m, b, st.counters, e, fixed_mode, out, ws)
+        # begin: the record's header, every robot at its start
+        out.index[e] = e if fixed_mode else int(counters[0])
+        for k in range(nt):
+            out.b_before[e, k] = b[c0, k]
+        for q in range(S):
+            coll[e, q] = False
+        for i in range(R):
+            rx[i], ry[i] = start[i, 0], start[i, 1]
+            pvx[i], pvy[i] = v0[i, 0], v0[i, 1]
+            lx[i], ly[i] = rb.sx[i], rb.sy[i]
+            dgr[i], _ = lookup(
+                dg, ec, tb[i], tnx[i], tny[i], lx[i], ly[i], rx[i], ry[i], goal[i, 0], goal[i, 1], D_clsn
+            )
+            clear[i] = dist_start[i]
+            rclear[i] = np.inf
+            arrived[i] = dgr[i] <= goal_radius[i]
+            steps[i] = 0
+            for k in range(nt):
+                el[i, k] = 0.0
+            r_pos[e, i, 0, 0] = rx[i]
+            r_pos[e, i, 0, 1] = ry[i]
+            if R > 1:  # a robot alone: these are the episode's arrays, written as it moves
+                for q in range(S):
+                    r_coll[e, i, q] = False
+                    r_vel[e, i, q, 0] = 0.0
+                    r_vel[e, i, q, 1] = 0.0
+        if per_cell:
+            for r in range(ce.shape[0]):
+                for k in range(nt):
+                    ce[r, k] = 0.0
+        for p in range(pair_coll.shape[1]):
+            for q in range(S):
+                pair_coll[e, p, q] = False
+        mind = np.inf
+        for i in range(R):
+            for j in range(i + 1, R):
+                dd = math.hypot(rx[i] - rx[j], ry[i] - ry[j])
+                mind = min(mind, dd)
+                gp = max(dd - rho[i] - rho[j], 0.0)
+                rclear[i] = min(rclear[i], gp)
+                rclear[j] = min(rclear[j], gp)
         t = 0
         stuck = False
-        while t < S and not stuck:
+        while t < S:
             n_active = 0
             for i in range(R):
-                ws.active[i] = not ws.arrived[i]
-                n_active += ws.active[i]
-                ws.px[i] = ws.rx[i]
-                ws.py[i] = ws.ry[i]
+                active[i] = not arrived[i]
+                n_active += active[i]
+                px[i] = rx[i]
+                py[i] = ry[i]
             if n_active == 0:
                 break
             for i in range(R):
-                if ws.active[i]:
-                    ws.chosen[i] = choose(m, b, i, 0.0 if fixed_mode else uniforms[e, t * R + i], fixed_mode, wk, ws)
-                    stuck = stuck or ws.chosen[i] < 0
+                if not active[i]:
+                    continue
+                # choose: E_v of all K (Eq. 1-5, then the interaction columns, in the order of
+                # objective.energy), the argmin or the Boltzmann draw among the survivors (Eq. 7)
+                q = weight_row(sel, i, rx[i], ry[i])  # b(r_t) of robot i (Sect. 4.3, section 13)
+                b0, b1, b2 = b[q, 0], b[q, 1], b[q, 2]
+                lo, nx, ny = tb[i], tnx[i], tny[i]
+                ix, iy = lx[i], ly[i]
+                fast = nv <= ix < nx - nv and nv <= iy < ny - nv
+                base = lo + (ix - nv) * ny + iy
+                if fast:
+                    energy_window(dg, ec, ny, base, dgr[i], pvx[i], pvy[i], b0, b1, b2, col_vx, col_h, col_k0, cvy, Ev)
+                else:
+                    terms_slow(dg, ec, lo, nx, ny, ix, iy, rx[i], ry[i], goal[i, 0], goal[i, 1], D_clsn, dgr[i], pvx[i],
+                               pvy[i], b0, b1, b2, cix, ciy, cvx, cvy, Eg, Es, Ec, Ev)  # fmt: skip
+                if has_rep or has_att:
+                    brep = b[q, 3] if has_rep else 0.0
+                    batt = b[q, nt - 1] if has_att else 0.0
+                    interaction(i, rx[i], ry[i], px, py, rho, inter, cvx, cvy, Erep, Eatt)
+                    for k in range(K):
+                        if has_rep:
+                            Ev[k] = Ev[k] + Erep[k] * brep
+                        if has_att:
+                            Ev[k] = Ev[k] + Eatt[k] * batt
+                mn = min_lanes(Ev)
+                if fixed_mode:
+                    chosen[i] = first_min(Ev, K, mn)  # policy.argmin
+                    stuck = stuck or chosen[i] < 0
+                    continue
+                n = survivors(Ev, K, mn, dcut, ks, d)
+                survivor_terms(ks, n, fast, dg, ec, base, offs[i], dgr[i], pvx[i], pvy[i], cvx, cvy, Eg, Es, Ec,
+                               cg, cs, cc, d)  # fmt: skip
+                nb = (n + 3) // 4
+                if has_rep or has_att:
+                    for j in range(4 * nb):
+                        cr[j] = Erep[ks[j]] if j < n and has_rep else 0.0
+                        ca[j] = Eatt[ks[j]] if j < n and has_att else 0.0
+                weights(d, inv_T, 4 * nb, w, wbits, wscale)  # Eq. (7), unnormalised
+                total, sg, ss, sc = sums(w, cg, cs, cc, nb, blk)
+                j = draw(w, blk, nb, n, uniforms[e, t * R + i] * total)
+                chosen[i] = ks[j]
+                # the eligibility of robot i's own policy, Eq. (14)-(15), per robot and per weight row
+                e0 = -(cg[j] - sg / total) / T
+                e1 = -(cs[j] - ss / total) / T
+                e2 = -(cc[j] - sc / total) / T
+                el[i, 0] += e0
+                el[i, 1] += e1
+                el[i, 2] += e2
+                if per_cell:
+                    ce[q, 0] += e0
+                    ce[q, 1] += e1
+                    ce[q, 2] += e2
+                if has_rep or has_att:
+                    sr = 0.0
+                    sa = 0.0
+                    for jj in range(4 * nb):
+                        sr += w[jj] * cr[jj]
+                        sa += w[jj] * ca[jj]
+                    c = 3
+                    if has_rep:
+                        er = -(cr[j] - sr / total) / T
+                        el[i, c] += er
+                        if per_cell:
+                            ce[q, c] += er
+                        c += 1
+                    if has_att:
+                        ea = -(ca[j] - sa / total) / T
+                        el[i, c] += ea
+                        if per_cell:
+                            ce[q, c] += ea
             if stuck:
                 failed += 1
                 break
-            for i in range(R):  # all move at once
-                if ws.active[i]:
-                    move(m, i, t, e, out, ws)
+            for i in range(R):  # move: all at once
+                if not active[i]:
+                    continue
+                k = chosen[i]
+                lo, nx, ny = tb[i], tnx[i], tny[i]
+                vx, vy = cvx[k], cvy[k]
+                nrx, nry = rx[i] + vx, ry[i] + vy
+                ixn, iyn = lx[i] + cix[k], ly[i] + ciy[k]
+                # Dist is 1-Lipschitz, so the segment's clearance is at least min(Dist(r), Dist(r')) - |v|/2:
+                # when that exceeds the path's clearance so far, the segment can neither collide nor lower d_min.
+                bound = min(dist_at(dist, lo, nx, ny, lx[i], ly[i]), dist_at(dist, lo, nx, ny, ixn, iyn))
+                bound -= 0.5 * math.sqrt(vx * vx + vy * vy) + 1e-9 * (1.0 + bound)
+                if not (bound > clear[i] and bound > 0.0):
+                    seg = segment_clearance(rx[i], ry[i], nrx, nry, W, H, rho[i], poly_x, poly_y, poly_off, circles)
+                    clear[i] = min(clear[i], seg)
+                    if seg <= 0.0:
+                        r_coll[e, i, t] = True
+                        coll[e, t] = True
+                r_vel[e, i, t, 0] = vx
+                r_vel[e, i, t, 1] = vy
+                r_pos[e, i, t + 1, 0] = nrx
+                r_pos[e, i, t + 1, 1] = nry
+                rx[i], ry[i] = nrx, nry
+                lx[i], ly[i] = ixn, iyn
+                pvx[i], pvy[i] = vx, vy
+                steps[i] += 1
+                dgr[i], _ = lookup(dg, ec, lo, nx, ny, ixn, iyn, nrx, nry, goal[i, 0], goal[i, 1], D_clsn)
+                arrived[i] = dgr[i] <= goal_radius[i]
             t += 1
-            if R > 1:
-                mind = contacts(m, t, e, mind, out, ws)
-        finish(m, st, b, e, fixed_mode, mind, out, ws)
+            p = 0  # contacts: robot-robot, on the step just taken, for every pair with a mover
+            for i in range(R):
+                for j in range(i + 1, R):
+                    if active[i] or active[j]:
+                        dd = seg_distance(0.0, 0.0, px[i] - px[j], py[i] - py[j], rx[i] - rx[j], ry[i] - ry[j])
+                        mind = min(mind, dd)
+                        gp = dd - rho[i] - rho[j]
+                        rclear[i] = min(rclear[i], max(gp, 0.0))
+                        rclear[j] = min(rclear[j], max(gp, 0.0))
+                        if gp <= 0.0:
+                            pair_coll[e, p, t - 1] = True
+                            coll[e, t - 1] = True
+                    p += 1
+        # reward: every robot's, then the team's (mean or worst)
+        for i in range(R):
+            Rs[i, 0], Rs[i, 1], Rs[i, 2] = reward(rp, steps[i], arrived[i], min(clear[i], rclear[i]))
+        if worst:
+            wi = 0
+            for i in range(1, R):
+                if Rs[i, 0] < Rs[wi, 0]:
+                    wi = i
+            Rt, Rtt, Rtd = Rs[wi, 0], Rs[wi, 1], Rs[wi, 2]
+        else:
+            Rt = Rtt = Rtd = 0.0
+            for i in range(R):
+                Rt += Rs[i, 0]
+                Rtt += Rs[i, 1]
+                Rtd += Rs[i, 2]
+            Rt, Rtt, Rtd = Rt / R, Rtt / R, Rtd / R
+        for k in range(nt):  # the robots' eligibilities summed in robot order
+            tot[0, k] = el[0, k]
+        for i in range(1, R):
+            for k in range(nt):
+                tot[0, k] += el[i, k]
+        if not fixed_mode:  # update: each weight row's eligibility, per cell, per robot, or the team's sum
+            update(lp, st.b, st.grad, counters, Rt, ce if per_cell else (el if sel.per_robot else tot))
+        # record
+        n_steps = 0
+        all_arrived = True
+        minc = np.inf
+        for i in range(R):
+            n_steps = max(n_steps, steps[i])
+            all_arrived = all_arrived and arrived[i]
+            out.robot_steps[e, i] = steps[i]
+            out.robot_arrived[e, i] = arrived[i]
+            out.robot_min_clearance[e, i] = min(clear[i], rclear[i])
+            minc = min(minc, out.robot_min_clearance[e, i])
+            out.robot_R[e, i], out.robot_R_time[e, i], out.robot_R_dist[e, i] = Rs[i, 0], Rs[i, 1], Rs[i, 2]
+            for q in range(steps[i] + 1, S + 1):  # an arrived robot stays put
+                r_pos[e, i, q, 0] = rx[i]
+                r_pos[e, i, q, 1] = ry[i]
+        if R > 1:  # the episode's path: robot 0's, standing still once arrived
+            for q in range(n_steps + 1):
+                pos[e, q, 0] = r_pos[e, 0, q, 0]
+                pos[e, q, 1] = r_pos[e, 0, q, 1]
+            for q in range(n_steps):
+                vel[e, q, 0] = r_vel[e, 0, q, 0]
+                vel[e, q, 1] = r_vel[e, 0, q, 1]
+        out.steps[e] = n_steps
+        out.arrived[e] = all_arrived
+        out.min_clearance[e] = minc
+        out.min_robot_distance[e] = mind
+        out.R[e], out.R_time[e], out.R_dist[e] = Rt, Rtt, Rtd
+        for k in range(nt):
+            out.eligibility[e, k] = math.nan if fixed_mode else tot[0, k]
+            out.b_after[e, k] = b[c0, k]  # st.b, updated in place, when learning
     return failed
