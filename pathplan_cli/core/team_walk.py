@@ -1,0 +1,84 @@
+"""The state of one team episode as it unfolds: the team's step, for a driver that chooses outside.
+
+Every robot is a :class:`~pathplan_cli.core.episode.Walk`; its term matrix is
+:meth:`TeamScene.terms <pathplan_cli.core.team.TeamScene.terms>` against the others'
+positions at ``t``; the robots that have not arrived move at once, an arrived one stays put,
+and every pair that moved is checked with :func:`~pathplan_cli.core.interaction.closest_approach`
+(``docs/model.md``, section 13). The same bookkeeping as ``team_rollout``; the PettingZoo and
+Gymnasium environments (:mod:`pathplan_cli.env`) drive one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pathplan_cli.config import Reward
+from pathplan_cli.core.episode import Walk
+from pathplan_cli.core.interaction import closest_approach
+from pathplan_cli.core.records import pairs
+from pathplan_cli.core.reward import episode_reward
+
+
+class TeamWalk:
+    """``walks`` (one :class:`Walk` per robot of ``team``, a ``TeamScene``), ``t`` team steps
+    taken, ``pair_collisions`` ``(i, j, t)``, ``min_distance`` (closest two centres came) and
+    ``robot_gap`` (R,): each robot's smallest gap to another disc, clamped at 0."""
+
+    def __init__(self, team) -> None:
+        self.team = team
+        self.walks = [Walk(s) for s in team.robots]
+        self.t = 0
+        self.pair_collisions: list[tuple[int, int, int]] = []
+        self.robot_gap = np.full(team.size, np.inf)
+        self.min_distance = np.inf
+        for i, j in pairs(team.size):
+            d = float(np.hypot(*(self.walks[i].r - self.walks[j].r)))
+            self._contact(i, j, d)
+
+    @property
+    def done(self) -> bool:
+        """Every robot arrived, or ``max_steps`` taken."""
+        return all(w.done for w in self.walks)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """``(R, 2)``: every robot's ``r_i(t)``, what each plans against."""
+        return np.array([w.r for w in self.walks])
+
+    def terms(self, i: int) -> np.ndarray:
+        """Robot ``i``'s ``(K, 3 + m)`` term matrix at this state."""
+        w = self.walks[i]
+        return self.team.terms(i, w.r, w.v_prev, self.positions)
+
+    def step(self, chosen: dict[int, int]) -> dict[int, bool]:
+        """Move every robot ``i`` in ``chosen`` (all not done, and only those) by its candidate
+        ``chosen[i]``, at once; record the robot-robot contacts. Returns each mover's obstacle collision."""
+        if set(chosen) != {i for i, w in enumerate(self.walks) if not w.done}:
+            raise ValueError(f"robots {sorted(chosen)} chosen, robots not done: {self.live}")
+        positions = self.positions
+        hit = {i: self.walks[i].step(k) for i, k in chosen.items()}
+        self.t += 1
+        for i, j in pairs(self.team.size):
+            if i in chosen or j in chosen:
+                d = closest_approach(positions[i], self.walks[i].r, positions[j], self.walks[j].r)
+                if self._contact(i, j, d):
+                    self.pair_collisions.append((i, j, self.t))
+        return hit
+
+    @property
+    def live(self) -> list[int]:
+        return [i for i, w in enumerate(self.walks) if not w.done]
+
+    def _contact(self, i: int, j: int, d: float) -> bool:
+        self.min_distance = min(self.min_distance, d)
+        gap = d - self.team.radii[i] - self.team.radii[j]
+        self.robot_gap[[i, j]] = np.minimum(self.robot_gap[[i, j]], max(gap, 0.0))
+        return gap <= 0.0
+
+    def clearance(self, i: int) -> float:
+        """What robot ``i``'s ``R_dist`` scores: its swept clearance to obstacles and walls, or its gap to a robot."""
+        return min(self.walks[i].clearance, float(self.robot_gap[i]))
+
+    def reward(self, i: int, reward: Reward) -> tuple[float, float, float]:
+        """Robot ``i``'s ``(R_i, R_time, R_dist)`` for the episode so far (section 13)."""
+        return episode_reward(self.walks[i].arrival, self.clearance(i), reward)
