@@ -28,7 +28,7 @@ def lint(root: Path) -> subprocess.CompletedProcess:
 
 
 def copy_tree(tmp_path: Path) -> Path:
-    shutil.copytree(REPO / "pathplan", tmp_path / "pathplan", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(REPO / "pathplan_cli", tmp_path / "pathplan_cli", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy(REPO / "pyproject.toml", tmp_path / "pyproject.toml")
     return tmp_path
 
@@ -52,11 +52,16 @@ def test_the_package_keeps_its_import_contracts(tmp_path):
             "pathplan_cli.fast is not allowed to import pathplan_cli.learn",
         ),
         ("config/__init__.py", "import matplotlib", "do no I/O"),
+        (
+            "learn/evaluate.py",
+            "import pettingzoo",
+            "Only the environments and the CLI import gymnasium and pettingzoo BROKEN",
+        ),
     ],
 )
 def test_an_upward_import_breaks_the_build(tmp_path, module, line, broken):
     root = copy_tree(tmp_path)
-    f = root / "pathplan" / module
+    f = root / "pathplan_cli" / module
     f.write_text(f.read_text() + f"\n\ndef _late():\n    {line}  # lazy, inside a function: still counted\n")
     res = lint(root)
     assert res.returncode != 0
