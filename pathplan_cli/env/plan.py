@@ -1,8 +1,9 @@
 """``pathplan/Plan-v0``: one robot in a world file, one action per step, the paper's reward.
 
-The step is :class:`pathplan_cli.core.episode.Walk`, the one ``plan`` and ``learn``
-take, so an agent that samples Eq. (7) over ``info["terms"]`` with ``plan``'s
-uniforms reproduces ``plan``'s episode exactly (``tests/test_env_plan.py``).
+A team of one: :class:`pathplan_cli.env.team.TeamEnv`'s step for its one agent, so its step is
+:class:`pathplan_cli.core.episode.Walk`, the one ``plan`` and ``learn`` take, and an agent that
+samples Eq. (7) over ``info["terms"]`` with ``plan``'s uniforms reproduces ``plan``'s episode
+exactly (``tests/test_env_plan.py``).
 """
 
 from __future__ import annotations
@@ -11,18 +12,11 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 
-from pathplan_cli import config
 from pathplan_cli.config import Experiment, World
-from pathplan_cli.core.episode import Walk
-from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.team import one_robot
+from pathplan_cli.env.team import TeamEnv
 from pathplan_cli.errors import PathplanError
-
-REWARDS = ("episode", "dense")
-DENSE_SCALE = 10.0
-"""Dense reward: full progress start -> goal is worth this much; each colliding step costs as much."""
 
 
 class PlanEnv(gym.Env):
@@ -72,81 +66,34 @@ class PlanEnv(gym.Env):
         reward: str = "episode",
         render_mode: str | None = None,
     ) -> None:
-        self.world = world if isinstance(world, World) else config.load_world(world)
-        self.experiment = experiment if isinstance(experiment, Experiment) else config.load_experiment(experiment)
-        if reward not in REWARDS:
-            raise PathplanError(f"reward must be one of {', '.join(REWARDS)}, got {reward!r}")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise PathplanError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.reward_mode = reward
-        self.render_mode = render_mode
-        one_robot(self.world, self.experiment, "the environment")
-        self.scene = Scene.build(self.world, self.experiment)
-        self.candidates = self.scene.candidates
-        self.d0 = float(np.hypot(*(self.scene.goal - self.scene.start)))
-        if self.d0 <= self.scene.goal_radius:
-            raise PathplanError(f"{self.world.name}: the start is within goal_radius of the goal; nothing to plan")
-        self.action_space = gym.spaces.Discrete(len(self.candidates))
-        self.observation_space = self._space()
-        self.walk = Walk(self.scene)
+        self.parallel = TeamEnv(world, experiment, reward, render_mode)
+        self.world, self.experiment = self.parallel.world, self.parallel.experiment
+        try:
+            one_robot(self.world, self.experiment, "pathplan/Plan-v0")
+        except PathplanError as e:
+            raise PathplanError(f"{e}; pathplan_cli.env.parallel_env is the environment of a team") from None
+        self.reward_mode, self.render_mode = reward, render_mode
+        self.agent = self.parallel.possible_agents[0]
+        self.scene = self.parallel.team.robots[0]
+        self.candidates = self.parallel.candidates
+        self.d0 = self.parallel.d0[0]
+        self.action_space = self.parallel.action_space(self.agent)
+        self.observation_space = self.parallel.observation_space(self.agent)
 
-    def _space(self) -> gym.spaces.Box:
-        s = self.scene
-        K, S = len(s.candidates), s.max_steps
-        reach = S * float(np.abs(s.candidates).max()) + 1.0  # +1: margin for float32 rounding
-        vmax = max(float(np.abs(s.candidates).max()), float(np.abs(s.v0).max())) + 1.0
-        dmax = min(s.geometry.width, s.geometry.height) / 2 + 1.0
-        lo = np.concatenate([s.start - reach, [-vmax, -vmax], s.goal - s.start - reach, [0.0, 0.0], np.zeros(K)])
-        hi = np.concatenate([s.start + reach, [vmax, vmax], s.goal - s.start + reach, [S, dmax], np.full(K, s.L)])
-        return gym.spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32)
+    @property
+    def walk(self):
+        """The robot's :class:`~pathplan_cli.core.episode.Walk`."""
+        return self.parallel.walk.walks[0]
 
-    # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        self.walk = Walk(self.scene)
-        E = self.walk.terms()
-        return self._obs(E), self._info(E, collided=False)
+        obs, infos = self.parallel.reset()
+        return obs[self.agent], infos[self.agent]
 
     def step(self, action):
-        w = self.walk
-        if w.done:
-            raise RuntimeError("the episode has ended; call reset()")
-        i = int(action)
-        if not 0 <= i < len(self.candidates):
-            raise ValueError(f"action {action!r} is outside Discrete({len(self.candidates)})")
-        d_before = float(np.hypot(*(self.scene.goal - w.r)))
-        collided = w.step(i)
-        terminated = w.arrival is not None
-        truncated = not terminated and w.done
-        reward = 0.0
-        if self.reward_mode == "dense":
-            progress = d_before - float(np.hypot(*(self.scene.goal - w.r)))
-            reward += DENSE_SCALE * (progress / self.d0 - float(collided))
-        E = self.walk.terms()
-        info = self._info(E, collided)
-        if terminated or truncated:
-            R, r_time, r_dist = w.reward(self.experiment.reward)
-            reward += R
-            info.update(arrived=terminated, arrival_time=w.arrival, R=R, R_time=r_time, R_dist=r_dist)
-        return self._obs(E), float(reward), terminated, truncated, info
+        a = self.agent
+        obs, rewards, terminated, truncated, infos = self.parallel.step({a: action})
+        return obs[a], rewards[a], terminated[a], truncated[a], infos[a]
 
     def render(self):
-        if self.render_mode != "rgb_array":
-            return None
-        from pathplan_cli.env.render import frame
-
-        return frame(self.world, np.array(self.walk.positions), self.walk.collisions)
-
-    # -------------------------------------------------------------- helpers
-    def _obs(self, E: np.ndarray) -> np.ndarray:
-        w, s = self.walk, self.scene
-        if s.D_clsn > 0:  # E_clsn = -min(Dist, L)^2, or D_clsn > 0 at Dist = 0: invert it, not compute Dist twice
-            seen = np.where(E[:, 2] > 0, 0.0, np.sqrt(np.maximum(-E[:, 2], 0.0)))
-        else:
-            seen = np.minimum(s.geometry.dist(w.r + s.candidates), s.L)
-        head = [*w.r, *w.v_prev, *(s.goal - w.r), w.t, w.clearance]
-        return np.concatenate([head, seen]).astype(np.float32)
-
-    def _info(self, E: np.ndarray, collided: bool) -> dict[str, Any]:
-        w = self.walk
-        return {"terms": E, "t": w.t, "collided": collided, "collisions": list(w.collisions), "clearance": w.clearance}
+        return self.parallel.render()
