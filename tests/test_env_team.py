@@ -14,6 +14,7 @@ from pettingzoo.test.seed_test import parallel_seed_test
 from typer.testing import CliRunner
 
 from pathplan_cli.cli.app import app
+from pathplan_cli.config import World, parse
 from pathplan_cli.core.objective import energy
 from pathplan_cli.core.policy import argmin, boltzmann_weights, sample
 from pathplan_cli.core.team import team_rollout
@@ -226,3 +227,33 @@ def test_boltzmann_agents_in_the_env_reproduce_pathplan_plan():
         assert robot["name"] == a and np.array(w.positions).tolist() == robot["trajectory"]
         assert (last[a]["arrival_time"], total[a]) == (robot["arrival_time"], robot["R"])
     assert doc["arrived"] and next(iter(final.values()))["team"]["R"] == doc["R"]
+
+
+def test_a_parked_robots_paid_reward_is_its_part_so_far_and_info_team_its_final_part():
+    """A parks at t = 2 with clearance 2 (the wall y = 0, its disc 1), paid R_A = 0.5 * 10 + 0.5 * 10 * 2/3;
+    B then passes 2.5 from A's centre (gap 0.5), so A's final part is 0.5 * 10 + 0.5 * 10 * 0.5/3."""
+    world = parse(
+        World,
+        {
+            "arena": {"width": 40, "height": 10},
+            "candidates": {"v_max": 3, "step": 1},
+            "max_steps": 20,
+            "robots": [
+                {"name": "A", "start": [5, 3], "goal": [9, 3], "goal_radius": 0.5, "robot_radius": 1},
+                {"name": "B", "start": [30, 5.5], "goal": [2, 5.5], "goal_radius": 1, "robot_radius": 1},
+            ],
+        },
+        "park.yaml",
+    )
+    env = parallel_env(world=world, experiment="team")
+    move = {tuple(v): k for k, v in enumerate(env.candidates.tolist())}
+    env.reset(seed=0)
+    total = {"A": 0.0, "B": 0.0}
+    while env.agents:
+        acts = {"A": move[(2, 0)], "B": move[(0, 0)] if "A" in env.agents else move[(-3, 0)]}
+        obs, rewards, terminated, truncated, infos = env.step({a: acts[a] for a in env.agents})
+        for a in rewards:
+            total[a] += rewards[a]
+    assert env.walk.walks[0].arrival == 2 and env.walk.walks[1].arrival == 11
+    assert total["A"] == pytest.approx(5 + 10 / 3) and infos["B"]["team"]["robots"][0] == pytest.approx(5 + 5 / 6)
+    assert env.walk.min_distance == pytest.approx(2.5) and not env.walk.pair_collisions
