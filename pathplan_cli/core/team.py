@@ -27,11 +27,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from pathplan_cli.config import Experiment, Reward, World
-from pathplan_cli.core.episode import Episode, Steps, Walk
-from pathplan_cli.core.interaction import attraction_term, closest_approach, repulsion_term
+from pathplan_cli.core.episode import Episode, Steps
+from pathplan_cli.core.interaction import attraction_term, repulsion_term
 from pathplan_cli.core.objective import TERMS, Scene
-from pathplan_cli.core.records import TeamBatch, pairs
-from pathplan_cli.core.reward import episode_reward
+from pathplan_cli.core.records import TeamBatch
+from pathplan_cli.core.team_walk import TeamWalk
 from pathplan_cli.errors import PathplanError
 
 
@@ -261,60 +261,36 @@ def team_rollout(
     b = np.asarray(weights, dtype=float)
     rows = team.rows(b)  # (robot rows, cells, terms)
     R, C, n_terms = team.size, team.n_cells, team.n_terms
-    walks = [Walk(s) for s in team.robots]
+    walk = TeamWalk(team)
     steps = [Steps(team.candidates) for _ in range(R)]
     cells: list[list[int]] = [[] for _ in range(R)]
     elig = np.zeros((R, n_terms))
     cell_elig = np.zeros((R, C, n_terms))  # robot i's e_k summed per cell
-    radii = team.radii
-    robot_clear = np.full(R, np.inf)  # smallest gap to another robot's disc, clamped at 0
-    min_dist = np.inf
-    for i, j in pairs(R):
-        d = float(np.hypot(*(walks[i].r - walks[j].r)))
-        min_dist = min(min_dist, d)
-        robot_clear[[i, j]] = np.minimum(robot_clear[[i, j]], max(d - radii[i] - radii[j], 0.0))
-    collisions: list[tuple[int, int, int]] = []
-    t = 0
-    while not all(w.done for w in walks):
-        positions = np.array([w.r for w in walks])  # r_j(t): what every robot plans against
+    while not walk.done:
         chosen = {}
-        for i, walk in enumerate(walks):
-            if walk.done:
-                continue  # arrived: stays put
-            c = team.robots[i].cell(walk.r) if C > 1 else 0
-            E = team.terms(i, walk.r, walk.v_prev, positions)
-            u = None if uniforms is None else float(uniforms[t * R + i])
-            k, e = steps[i].choose(E, rows[i if team.per_robot else 0, c], temperature, u)  # b of robot i at r_t
+        for i in walk.live:  # every robot chooses against the others' positions at t
+            r = walk.walks[i].r
+            c = team.robots[i].cell(r) if C > 1 else 0
+            u = None if uniforms is None else float(uniforms[walk.t * R + i])
+            k, e = steps[i].choose(walk.terms(i), rows[i if team.per_robot else 0, c], temperature, u)  # b at r_t
             elig[i] += e  # Eq. (14) of robot i's own policy
             cell_elig[i, c] += e
             cells[i].append(c)
             chosen[i] = k
-        for i, k in chosen.items():
-            walks[i].step(k)  # simultaneously: all chose against positions
-        t += 1
-        for i, j in pairs(R):
-            if i not in chosen and j not in chosen:
-                continue
-            d = closest_approach(positions[i], walks[i].r, positions[j], walks[j].r)
-            min_dist = min(min_dist, d)
-            gap = d - radii[i] - radii[j]
-            robot_clear[[i, j]] = np.minimum(robot_clear[[i, j]], max(gap, 0.0))
-            if gap <= 0.0:
-                collisions.append((i, j, t))
+        walk.step(chosen)  # all move at once; an arrived robot stays put
     episodes = []
     parts = []
-    for i, walk in enumerate(walks):
-        clear = min(walk.clearance, float(robot_clear[i]))
-        Ri, r_time, r_dist = episode_reward(walk.arrival, clear, reward)  # R_dist: obstacles, walls, robots
+    for i, w in enumerate(walk.walks):
+        Ri, r_time, r_dist = walk.reward(i, reward)  # R_dist: obstacles, walls, robots
         parts.append((Ri, r_time, r_dist))
         episodes.append(
             steps[i].episode(
-                walk,
+                w,
                 n_terms,
                 eligibility=elig[i].copy(),
                 cells=np.array(cells[i], dtype=np.int64),
                 cell_eligibility=cell_elig[i].copy(),
-                min_clearance=clear,
+                min_clearance=walk.clearance(i),
                 R=Ri,
                 R_time=r_time,
                 R_dist=r_dist,
@@ -330,8 +306,8 @@ def team_rollout(
     return TeamEpisode(
         robots=tuple(episodes),
         names=team.names,
-        pair_collisions=tuple(collisions),
-        min_robot_distance=min_dist,
+        pair_collisions=tuple(walk.pair_collisions),
+        min_robot_distance=walk.min_distance,
         R=R_team,
         R_time=R_time,
         R_dist=R_dist,

@@ -1,11 +1,11 @@
-"""The state of one team episode as it unfolds: the team's step, for a driver that chooses outside.
+"""The state of one team episode as it unfolds: the team's step, whoever chooses.
 
 Every robot is a :class:`~pathplan_cli.core.episode.Walk`; its term matrix is
 :meth:`TeamScene.terms <pathplan_cli.core.team.TeamScene.terms>` against the others'
 positions at ``t``; the robots that have not arrived move at once, an arrived one stays put,
 and every pair that moved is checked with :func:`~pathplan_cli.core.interaction.closest_approach`
-(``docs/model.md``, section 13). The same bookkeeping as ``team_rollout``; the PettingZoo and
-Gymnasium environments (:mod:`pathplan_cli.env`) drive one.
+(``docs/model.md``, section 13). :func:`~pathplan_cli.core.team.team_rollout` drives one with the
+planner's choices; the PettingZoo and Gymnasium environments (:mod:`pathplan_cli.env`) with an agent's.
 """
 
 from __future__ import annotations
