@@ -96,7 +96,7 @@ def test_learn_a_team_logs_plots_and_replays(tmp_path):
 
 
 def test_one_robot_commands_refuse_a_team_naming_it(tmp_path):
-    """tune, bench, sweep and the environment plan one robot: a team is refused (exit 2), not
+    """bench, sweep and the environment plan one robot: a team is refused (exit 2), not
     silently planned as its first robot; a robots: list of one is the classic world and passes."""
     from runs_helpers import refused
 
@@ -104,14 +104,6 @@ def test_one_robot_commands_refuse_a_team_naming_it(tmp_path):
     from pathplan_cli.env.plan import PlanEnv
     from pathplan_cli.errors import PathplanError
 
-    out = tmp_path / "tune"
-    refused(
-        invoke("tune", SWAP, "-e", TEAM, "--method", "random", "--budget", "1000", "--out", out),
-        "team_swap",
-        "2 robots",
-        "tune",
-    )
-    assert not out.exists()
     refused(invoke("bench", SWAP, "-e", TEAM), "team_swap", "bench")
     # interaction terms alone make a team too (the experiment names the repulsion)
     refused(invoke("bench", ROOT / "worlds" / "fig1.yaml", "-e", TEAM), "fig1", "objective.interaction")

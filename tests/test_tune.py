@@ -244,3 +244,96 @@ def test_episodes_to_95_percent_and_the_table_on_hand_built_tunes():
     assert rows["cma"]["to95"] == (3000, 1, 1) and rows["random"]["to95"] == (None, 0, 2)
     md = tune_report.markdown(list(rows.values()))
     assert "| w | 10,000 | random | 8.50 ± 0.71 | - | not reached (0/2) | 2.0 |" in md
+
+
+# ---------------------------------------------------------------- teams (docs/tuning.md, "Teams")
+ROOT = Path(__file__).resolve().parents[1]
+SWAP = ROOT / "worlds" / "teams" / "team_swap.yaml"
+
+
+@pytest.fixture(scope="module")
+def team(tmp_path_factory):
+    """team_swap under experiments/team.yaml (the repulsion), with shared and with per-robot weights."""
+    d = tmp_path_factory.mktemp("team")
+    e = config.load_experiment(ROOT / "experiments" / "team.yaml")
+    data = e.model_dump()
+    data["objective"]["weight_field"] = {"kind": "robot"}
+    per_robot = config.parse(config.Experiment, data, "per-robot")
+    (d / "team.yaml").write_text(config.dump(e))
+    (d / "per_robot.yaml").write_text(config.dump(per_robot))
+    w = [config.load_world(SWAP)]
+    return d, w, {"shared": (e, Worlds(w, e)), "per_robot": (per_robot, Worlds(w, per_robot))}
+
+
+def _team_tune(team, kind, method, budget, out, seed=0, n=50, holdout=100):
+    d, w, exps = team
+    e, ws = exps[kind]
+    return tn.tune(w, e, tn.Spec(method, budget, seed, n=n, holdout=holdout), out, prepared=ws, plots=False)
+
+
+@pytest.mark.parametrize("kind", ["shared", "per_robot"])
+@pytest.mark.parametrize("method", ["reinforce", *BLACK_BOX])
+def test_a_team_tunes_every_weight_within_an_exact_budget(team, tmp_path, kind, method):
+    """Every column of the team's weights (b_rep too), every robot's row with per-robot weights; the
+    episodes charged equal the episodes the team's runners simulated."""
+    budget = 1075
+    res = _team_tune(team, kind, method, budget, tmp_path / "t")
+    rows = _trace(tmp_path / "t")
+    names = ["b1", "b2", "b3", "b_rep"]
+    if kind == "per_robot":
+        names = [f"{r}.{k}" for r in ("east", "west") for k in names]
+    assert list(rows[0])[4:] == names
+    assert res.simulated == res.used and res.used <= budget
+    assert int(rows[-1]["episodes_used"]) == res.used
+    b = np.array(res.weights)
+    assert b.shape == ((2, 4) if kind == "per_robot" else (4,))
+    assert not np.allclose(b.ravel()[3::4], 1.0)  # b_rep moved from the experiment's 1
+    if method == "reinforce":
+        assert res.used == budget
+    else:
+        assert res.used == 50 * len(rows) and budget - res.used < 50
+        assert b.ravel().tolist() == [float(rows[int(np.argmax([float(r["score"]) for r in rows]))][k]) for k in names]
+    doc = json.loads((tmp_path / "t/result.json").read_text())
+    assert doc["weight_names"] == names and doc["weights"] == res.weights
+    stats = doc["holdout"]["per_world"]["team_swap"]["team"]
+    assert stats["R"] == doc["holdout"]["R"] and stats["episodes"] == 100
+    assert doc["holdout"]["collision_rate"] >= max(
+        stats["robot_robot_collision_rate"], stats["robot_obstacle_collision_rate"]
+    )
+
+
+@pytest.mark.parametrize("kind", ["shared", "per_robot"])
+def test_reinforce_on_a_team_is_pathplan_learn_bit_for_bit(team, tmp_path, kind):
+    d = team[0]
+    exp = d / ("team.yaml" if kind == "shared" else "per_robot.yaml")
+    res = invoke("learn", SWAP, "-e", exp, "-n", 2000, "--seed", 2, "--out", tmp_path / "run", "-q", "--no-plots")
+    assert res.exit_code == 0, res.output
+    w = json.loads((tmp_path / "run/weights.json").read_text())
+    learned = w["field"]["final"] if kind == "per_robot" else w["final"]
+    assert _team_tune(team, kind, "reinforce", 2000, tmp_path / "t", seed=2).weights == learned
+
+
+def test_a_teams_held_out_metrics_are_what_evaluate_reports(team, tmp_path):
+    """result.json's team metrics are `pathplan evaluate`'s at the tuned weights, seed and episodes."""
+    res = _team_tune(team, "shared", "random", 400, tmp_path / "t", seed=5, holdout=300)
+    doc = json.loads((tmp_path / "t/result.json").read_text())
+    b = doc["weights"]
+    data = config.load_experiment(tmp_path / "t/experiment.yaml").model_dump()
+    data["objective"]["weights"] = b[:3]
+    data["objective"]["interaction"]["repulsion"]["weight"] = b[3]
+    (tmp_path / "tuned.yaml").write_text(config.dump(config.parse(config.Experiment, data, "tuned")))
+    out = invoke("evaluate", SWAP, "-e", tmp_path / "tuned.yaml", "-n", 300, "--seed", res.spec.held_seed, "--json")
+    assert out.exit_code == 0, out.output
+    ev = json.loads(out.output)["initial"]
+    assert ev["weights"] == b
+    assert ev["stochastic"] == doc["holdout"]["per_world"]["team_swap"]["team"]
+    assert ev["stochastic"]["R"] == doc["holdout"]["R"]
+
+
+def test_per_robot_weights_on_worlds_of_different_teams_are_refused(team, tmp_path):
+    d = team[0]
+    cross = ROOT / "worlds" / "teams" / "team_crossing.yaml"
+    res = invoke("tune", SWAP, cross, "-e", d / "per_robot.yaml", "--method", "random", "--budget", 1000,
+                 "-o", tmp_path / "t", "-q")  # fmt: skip
+    refused(res, "objective.weight_field", "team_swap: 2 robots", "team_crossing: 4 robots")
+    assert not (tmp_path / "t").exists()

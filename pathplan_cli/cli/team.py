@@ -18,17 +18,6 @@ def team_scene(w: World, e: Experiment):
     return TeamScene.build(w, e)
 
 
-def checked(team, e: Experiment, b: np.ndarray, uniforms):
-    """:func:`team_rollout`, refusing weights whose ``E_v`` overflows (as ``learn.evaluate.checked_rollout``)."""
-    from pathplan_cli.core.team import team_rollout
-
-    with np.errstate(all="ignore"):
-        ep = team_rollout(team, b, e.policy.temperature, e.reward, uniforms)
-    if not all(np.isfinite(r.energy).all() and np.isfinite(r.prob).all() for r in ep.robots):
-        raise PathplanError(f"weights b = {vec(b)}: E_v = b·E overflows float64 (--weights or objective.weights)")
-    return ep
-
-
 def weights_of(e: Experiment, learned, robots: int) -> np.ndarray:
     """The weights to plan with: the initial (3 + m,), or ``learned``, shared (3 + m,) or, with
     per-robot weights, one row per robot (R, 3 + m)."""
@@ -49,6 +38,8 @@ def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bo
     """One team episode, reported per robot and for the team."""
     if steps:
         raise PathplanError("--steps: the per-step table is for one robot; use --json for a team's paths")
+    from pathplan_cli.learn.team_metrics import checked_team_rollout as checked
+
     team = team_scene(w, e)
     b = weights_of(e, learned, team.size)
     T, s = e.policy.temperature, e.learning.seed
@@ -83,6 +74,7 @@ def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bo
 def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as_json: bool) -> None:
     """The deterministic team path and the stochastic team's metrics at the initial (and learned) weights."""
     from pathplan_cli.learn.runner import runner_for
+    from pathplan_cli.learn.team_metrics import checked_team_rollout as checked
     from pathplan_cli.learn.team_metrics import describe_team, team_episodes, team_stats
 
     team = team_scene(w, e)

@@ -44,6 +44,16 @@ def world_files(names: list[str]) -> list[str]:
     return files
 
 
+def weights_text(names: list[str], weights: list) -> str:
+    """The returned weights to full precision, named where they are more than ``b1, b2, b3``."""
+    import numpy as np
+
+    flat = [float(x) for x in np.ravel(weights)]
+    if names == ["b1", "b2", "b3"]:
+        return ", ".join(repr(x) for x in flat)
+    return ", ".join(f"{name} {x!r}" for name, x in zip(names, flat, strict=True))
+
+
 def _progress(quiet: bool):
     from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
 
@@ -90,11 +100,10 @@ def tune(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Run even if projected to take more than 24 hours.")] = False,
 ) -> None:
-    """Tune b1, b2, b3 for one or several worlds within --budget episodes; score the result on held-out episodes."""
-    import numpy as np
-
+    """Tune the weights (b1, b2, b3, a team's interaction weights too) for one or several worlds within
+    --budget episodes; score the result on held-out episodes."""
     from pathplan_cli import config
-    from pathplan_cli.learn.scoring import Worlds
+    from pathplan_cli.learn.scoring import Worlds, start_weights
     from pathplan_cli.runs import estimate
     from pathplan_cli.runs import tune as tn
     from pathplan_cli.runs.executors import InProcess, LocalPool, RayExecutor
@@ -105,8 +114,7 @@ def tune(
     ws_cfg = [config.load_world(f) for f in files]
     e = config.with_overrides(config.load_experiment(experiment), seed=seed)
     spec = tn.Spec(method, budget, e.learning.seed, n, parse_box(box), holdout, holdout_seed)
-    x0 = [float(x) for x in e.objective.weights]
-    n_used = tn.check(spec, len(ws_cfg), np.array(x0))
+    n_used = tn.check(spec, len(ws_cfg), start_weights(ws_cfg, e))
     out_dir = out_dir or Path("runs") / f"tune-{time.strftime('%Y%m%d-%H%M%S')}-{method}"
     tn.check_out(out_dir)
     ex = None
@@ -151,7 +159,7 @@ def tune(
     t.add_row("method", method)
     t.add_row("worlds", ", ".join(w.name for w in ws_cfg[:5]) + (", ..." if len(ws_cfg) > 5 else ""))
     t.add_row("episodes used", f"{res.used:,} of {spec.budget:,} ({res.evaluations:,} evaluations)")
-    t.add_row("weights", ", ".join(repr(x) for x in res.weights))
+    t.add_row("weights", weights_text(ws.names, res.weights))
     t.add_row(
         "held-out R",
         f"{res.holdout['R']:.4f} ± {res.holdout['se']:.4f} (s.e.; {holdout:,} episodes per world, seed {spec.held_seed})",

@@ -13,9 +13,21 @@ import numpy as np
 
 from pathplan_cli.config import Experiment
 from pathplan_cli.core.records import TeamBatch, pairs
-from pathplan_cli.core.team import TeamEpisode, TeamScene
+from pathplan_cli.core.team import TeamEpisode, TeamScene, team_rollout
+from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn.reinforce import ChunkRunner, LearnerState, run
 from pathplan_cli.learn.team import team_chunk
+
+
+def checked_team_rollout(team: TeamScene, experiment: Experiment, weights, uniforms=None) -> TeamEpisode:
+    """:func:`team_rollout`, refusing weights whose ``E_v`` overflows (as ``learn.evaluate.checked_rollout``)."""
+    b = np.asarray(weights, float)
+    with np.errstate(all="ignore"):  # overflow is reported below, in the user's terms
+        ep = team_rollout(team, b, experiment.policy.temperature, experiment.reward, uniforms)
+    if not all(np.isfinite(r.energy).all() and np.isfinite(r.prob).all() for r in ep.robots):
+        shown = "; ".join("(" + ", ".join(f"{x:g}" for x in row) + ")" for row in np.atleast_2d(b))
+        raise PathplanError(f"weights b = {shown}: E_v = b·E overflows float64 (--weights or objective.weights)")
+    return ep
 
 
 def team_episodes(

@@ -1,6 +1,9 @@
-"""Black-box tuners of the weights ``b = (b1, b2, b3)`` of Eq. (1): they propose, a score comes back.
+"""Black-box tuners of the weights ``b`` of Eq. (1): they propose, a score comes back.
 
-Every tuner searches the box ``[lo, hi]^3`` on a log scale (the weights are
+``b`` is every weight the experiment's objective has, flat: ``b1, b2, b3``, a
+team's interaction weights after them, and with per-robot weights every robot's
+row (``d`` weights in all, the size of the start weights ``x0``). Every tuner
+searches the box ``[lo, hi]^d`` on a log scale (the weights are
 positive and only their ratios and their scale against ``T`` matter, Eq. 7):
 
 * ``random``: each candidate drawn log-uniformly per weight in the box;
@@ -49,12 +52,13 @@ class Tuner:
 class RandomSearch(Tuner):
     name = "random"
 
-    def __init__(self, box: tuple[float, float], seed: int) -> None:
+    def __init__(self, box: tuple[float, float], dim: int, seed: int) -> None:
         self.lo, self.hi = math.log(box[0]), math.log(box[1])
+        self.dim = dim
         self.rng = np.random.default_rng([seed, 1])
 
     def ask(self, most: int) -> list[np.ndarray]:
-        return [np.exp(self.rng.uniform(self.lo, self.hi, 3)) for _ in range(min(most, RANDOM_BATCH))]
+        return [np.exp(self.rng.uniform(self.lo, self.hi, self.dim)) for _ in range(min(most, RANDOM_BATCH))]
 
     def tell(self, candidates, scores) -> None:
         pass
@@ -65,10 +69,10 @@ class CMA(Tuner):
 
     def __init__(self, box: tuple[float, float], x0: np.ndarray, seed: int) -> None:
         self.lo, self.hi = math.log(box[0]), math.log(box[1])
-        self.x0 = np.log(np.asarray(x0, float))
+        self.x0 = np.log(np.asarray(x0, float).ravel())
         self.seed = seed
         self.restarts = 0
-        self.popsize = 4 + int(3 * math.log(3))  # cma's default for 3 dimensions
+        self.popsize = 4 + int(3 * math.log(len(self.x0)))  # cma's default: 7 for 3 dimensions
         self._start()
 
     def _start(self) -> None:
@@ -76,7 +80,7 @@ class CMA(Tuner):
 
         opts = {
             "seed": self.seed * 100 + self.restarts + 1,  # cma: 0 means "from the clock"
-            "bounds": [[self.lo] * 3, [self.hi] * 3],
+            "bounds": [[self.lo] * len(self.x0), [self.hi] * len(self.x0)],
             "popsize": self.popsize,
             "verbose": -9,
         }
@@ -99,31 +103,34 @@ class CMA(Tuner):
 class TPE(Tuner):
     name = "tpe"
 
-    def __init__(self, box: tuple[float, float], seed: int) -> None:
+    def __init__(self, box: tuple[float, float], names: list[str], seed: int) -> None:
         import optuna
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         self.box = box
+        self.names = names
         self.study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))
         self._trials: list = []
 
     def ask(self, most: int) -> list[np.ndarray]:
         trial = self.study.ask()
         self._trials = [trial]
-        return [np.array([trial.suggest_float(f"b{k}", *self.box, log=True) for k in (1, 2, 3)])]
+        return [np.array([trial.suggest_float(name, *self.box, log=True) for name in self.names])]
 
     def tell(self, candidates, scores) -> None:
         for trial, s in zip(self._trials, scores):
             self.study.tell(trial, s)
 
 
-def make(method: str, box: tuple[float, float], x0: np.ndarray, seed: int) -> Tuner:
+def make(method: str, box: tuple[float, float], x0: np.ndarray, seed: int, names: list[str] | None = None) -> Tuner:
+    """A tuner of ``x0.size`` weights; ``names``: TPE's parameter names (default ``b1, b2, ...``)."""
+    dim = np.size(x0)
     if method == "random":
-        return RandomSearch(box, seed)
+        return RandomSearch(box, dim, seed)
     if method == "cma":
         return CMA(box, x0, seed)
     if method == "tpe":
-        return TPE(box, seed)
+        return TPE(box, names or [f"b{k + 1}" for k in range(dim)], seed)
     raise ValueError(f"no black-box tuner {method!r}")
 
 

@@ -3,9 +3,11 @@
     OUT/
       worlds/<i>-<name>.yaml, experiment.yaml   the resolved inputs (every default written out)
       tune.json       the options as resolved (method, budget, seed, n, box, held-out size and seed)
-      trace.csv       every evaluation: method, index, episodes used so far, score, b1, b2, b3
+      trace.csv       every evaluation: method, index, episodes used so far, score, then every weight
+                      (b1, b2, b3, a team's b_rep / b_att, per-robot weights as east.b1, ...)
       holdout.csv     the weights the method holds at each checkpoint and their held-out R +- s.e.
-      result.json     the returned weights, their held-out score (per world too), episodes used, wall time
+      result.json     the returned weights, their held-out score (per world too, a team's metrics
+                      with it), episodes used, wall time
       fig_tune.png    held-out R of the weights held against episodes used (analysis.tune_report)
 
 The budget (:class:`pathplan_cli.learn.budget.Budget`) is charged before every
@@ -14,7 +16,8 @@ simulate are counted apart and must equal it. Held-out scores use the seed
 ``holdout_seed`` (default ``seed + HOLDOUT_OFFSET``), which no tuner sees, and
 ``holdout`` episodes per world: for each world it is what ``pathplan evaluate
 WORLD -e OUT/experiment.yaml --weights b1,b2,b3 --episodes holdout --seed
-holdout_seed`` reports as the stochastic mean R.
+holdout_seed`` reports as the stochastic mean R (a team's: its stochastic metrics, with
+the tuned weights written into the experiment).
 """
 
 from __future__ import annotations
@@ -45,8 +48,10 @@ MAX_SCORE_EPISODES = 10_000_000
 HOLDOUT_OFFSET = 1_000_000
 """Held-out seed = tune seed + this, unless given: a seed no method of the tune uses."""
 TUNE_FILES = ("tune.json", "trace.csv", "holdout.csv", "result.json")
-TRACE_FIELDS = ("method", "index", "episodes_used", "score", "b1", "b2", "b3")
-HOLDOUT_FIELDS = ("method", "episodes_used", "b1", "b2", "b3", "R", "se")
+TRACE_FIELDS = ("method", "index", "episodes_used", "score")
+"""trace.csv's first columns; a column per tuned weight follows (``scoring.weight_names``)."""
+HOLDOUT_FIELDS = ("method", "episodes_used")
+"""holdout.csv's first columns; a column per tuned weight, then ``R``, ``se``."""
 
 
 @dataclass(frozen=True)
@@ -68,8 +73,10 @@ class Spec:
 
 @dataclass
 class Result:
+    """``weights``: the returned weights in the runners' shape (a list, or a list of rows)."""
+
     spec: Spec
-    weights: list[float]
+    weights: list
     holdout: dict[str, Any]
     used: int
     simulated: int
@@ -81,7 +88,9 @@ class Result:
 
 
 def check(spec: Spec, n_worlds: int, x0: np.ndarray) -> int:
+    """``x0``: the start weights (:func:`pathplan_cli.learn.scoring.start_weights`), any shape."""
     """Refuse bad options naming the option; returns the episodes per world per score actually used."""
+    x0 = np.asarray(x0, float).ravel()
     if spec.method not in METHODS:
         raise PathplanError(f"--method {spec.method}: unknown method; choose one of {', '.join(METHODS)}")
     lo, hi = spec.box
@@ -230,7 +239,7 @@ def tune(
 
     ``on_progress(used, budget, best_score)`` after every evaluation or REINFORCE turn.
     """
-    x0 = np.array(experiment.objective.weights, float)
+    x0 = scoring.start_weights(worlds, experiment)
     n = check(spec, len(worlds), x0)
     check_out(out)
     ws = prepared or scoring.Worlds(worlds, experiment)
@@ -238,14 +247,14 @@ def tune(
     out.mkdir(parents=True, exist_ok=True)
     write_inputs(out, worlds, experiment, spec, n)
     budget = Budget(spec.budget if spec.method != "fixed" else 0)
-    trace = _Csv(out / "trace.csv", TRACE_FIELDS)
+    trace = _Csv(out / "trace.csv", (*TRACE_FIELDS, *ws.names))
     rows: list[tuple[int, np.ndarray, float]] = []  # (used, weights held, score) after every evaluation
     best = [-math.inf]
     t0 = time.perf_counter()
     sim0, remote = ws.simulated, [0]
 
     def record(index: int, used: int, b: np.ndarray, score: float, held: np.ndarray) -> None:
-        trace.row(spec.method, index, used, score, *(float(x) for x in b))
+        trace.row(spec.method, index, used, score, *(float(x) for x in np.ravel(b)))
         rows.append((used, held.copy(), score))
         best[0] = max(best[0], score)
         if on_progress is not None:
@@ -263,7 +272,7 @@ def tune(
         elif spec.method == "fixed":
             final = x0
         else:
-            tuner = tuners.make(spec.method, spec.box, x0, spec.seed)
+            tuner = tuners.make(spec.method, spec.box, x0, spec.seed, ws.names)
             cost = n * len(worlds)
             held = [None]
 
@@ -275,7 +284,7 @@ def tune(
             score_batch = _batch_scorer(ws, n, spec.seed, executor, remote)
             with _ray_session(executor):
                 top = tuners.search(tuner, score_batch, cost, budget, on_eval=on_eval, should_stop=should_stop)
-            final = top.weights if top is not None else x0
+            final = ws.shaped(top.weights) if top is not None else x0
     finally:
         trace.close()
     simulated = ws.simulated - sim0 + remote[0]
@@ -293,7 +302,7 @@ def tune(
             cache[key] = ws.score(b, spec.holdout, spec.held_seed)
         return cache[key]
 
-    hold = _Csv(out / "holdout.csv", HOLDOUT_FIELDS)
+    hold = _Csv(out / "holdout.csv", (*HOLDOUT_FIELDS, *ws.names, "R", "se"))
     try:
         for c in checkpoints(budget.used):
             held_b = x0
@@ -303,18 +312,19 @@ def tune(
             if c == budget.used:
                 held_b = final
             s = held_out(held_b)
-            hold.row(spec.method, c, *(float(x) for x in held_b), s.mean, s.se)
+            hold.row(spec.method, c, *(float(x) for x in np.ravel(held_b)), s.mean, s.se)
     finally:
         hold.close()
     final_score = held_out(final)
     result = Result(
         spec=spec,
-        weights=[float(x) for x in final],
+        weights=ws.shaped(final).tolist(),
         holdout={
             "R": final_score.mean,
             "se": final_score.se,
             "per_world": {
-                w.name: {"R": m, "se": e} for w, m, e in zip(worlds, final_score.per_world, final_score.per_world_se)
+                w.name: {"R": m, "se": e, **({"team": final_score.team[k]} if k in final_score.team else {})}
+                for k, (w, m, e) in enumerate(zip(worlds, final_score.per_world, final_score.per_world_se))
             },
             "collision_rate": final_score.collision_rate,
             "arrival_rate": final_score.arrival_rate,
@@ -330,6 +340,7 @@ def tune(
     )
     doc = {k: v for k, v in asdict(result).items() if k not in ("files", "spec")}
     doc["method"], doc["budget"], doc["seed"] = spec.method, spec.budget, spec.seed
+    doc["weight_names"] = ws.names
     write_atomic(out / "result.json", json.dumps(doc, indent=2))
     result.files = [out / f for f in ("trace.csv", "holdout.csv", "result.json")]
     if plots:
@@ -347,7 +358,7 @@ def estimate_seconds(ws: scoring.Worlds, spec: Spec, probe: int = 500) -> float:
     The probe scores the experiment's weights; candidates far from them can make longer
     episodes (a robot that never arrives runs ``max_steps``), so a black-box tune may take
     up to a few times longer than projected."""
-    x0 = np.array(ws.experiment.objective.weights, float)
+    x0 = ws.x0
     s0 = ws.simulated
     ws.score(x0, 1, spec.seed)  # warm-up: compiling, caches
     times = []
