@@ -96,7 +96,7 @@ def test_learn_a_team_logs_plots_and_replays(tmp_path):
 
 
 def test_one_robot_commands_refuse_a_team_naming_it(tmp_path):
-    """bench, sweep and the environment plan one robot: a team is refused (exit 2), not
+    """sweep and the environment plan one robot: a team is refused (exit 2), not
     silently planned as its first robot; a robots: list of one is the classic world and passes."""
     from runs_helpers import refused
 
@@ -104,9 +104,6 @@ def test_one_robot_commands_refuse_a_team_naming_it(tmp_path):
     from pathplan_cli.env.plan import PlanEnv
     from pathplan_cli.errors import PathplanError
 
-    refused(invoke("bench", SWAP, "-e", TEAM), "team_swap", "bench")
-    # interaction terms alone make a team too (the experiment names the repulsion)
-    refused(invoke("bench", ROOT / "worlds" / "fig1.yaml", "-e", TEAM), "fig1", "objective.interaction")
     spec = tmp_path / "s.yaml"
     spec.write_text(f"worlds: [{SWAP}]\nexperiment: {TEAM}\ngrid: {{learning.seed: [0]}}\nepisodes: 100\n")
     refused(invoke("sweep", spec, "--out", tmp_path / "sw", "--workers", "1"), "team_swap", "sweep")
@@ -117,6 +114,30 @@ def test_one_robot_commands_refuse_a_team_naming_it(tmp_path):
         assert "team_swap" in str(err) and "2 robots" in str(err)
     one = load_world(SWAP).model_copy(update={"robots": load_world(SWAP).robots[:1]})
     one_robot(one, load_experiment(ROOT / "experiments" / "paper.yaml"), "tune")  # passes
+
+
+def test_bench_times_a_team_on_the_episodes_learn_logs(tmp_path):
+    """bench on a team: the loop times the first episodes of `learn` (every robot planning), so its
+    step counts are those the learn run's log holds, and its per robot-candidate-step figure is the
+    loop's rate over every robot's steps."""
+    res = invoke("bench", SWAP, "-e", TEAM, "-n", 200, "-r", 2, "--pipeline", 200, "--json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    loop, full = doc["loop"], doc["pipeline"]
+    assert loop["runner_note"] is None  # the compiled team loop, not the NumPy reference
+    assert loop["robots"] == 2 and loop["K"] == len(TeamScene.build(load_world(SWAP), load_experiment(TEAM)).candidates)
+    run = tmp_path / "run"
+    assert invoke("learn", SWAP, "-e", TEAM, "-n", 200, "--out", run, "-q", "--no-plots").exit_code == 0
+    log = read_log(run)
+    robot_steps = sum(len(r["trajectory"]) - 1 for k in range(200) for r in log.episode(k)["robots"])
+    assert robot_steps > loop["steps"]  # both robots move
+    assert loop["steps"] == int(log.steps.sum()) == full["log_steps"]
+    assert loop["robot_steps"] == robot_steps
+    assert loop["mean_robot_steps"] == robot_steps / 200
+    assert full["episodes"] == full["log_episodes"] == 200
+    ns = 1e9 / (loop["episodes_per_s"] * loop["mean_robot_steps"] * loop["K"])
+    assert abs(loop["ns_per_candidate_step"] - ns) <= 1e-9 * ns
+    assert abs(loop["us_per_step"] * 1e3 - ns * loop["K"]) <= 1e-9 * ns * loop["K"]
 
 
 def _near(rgb: np.ndarray, colour, tol: float = 40.0) -> int:

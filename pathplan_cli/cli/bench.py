@@ -36,7 +36,7 @@ def bench(
     weight_field: WeightFieldOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
-    """Speed of the compiled learning loop and of a full learning run with its log."""
+    """Speed of the compiled learning loop and of a full learning run with its log (a team's too)."""
     from pathplan_cli.runs.bench import bench_learn, bench_pipeline
 
     w, e = load(world, experiment, weight_field=weight_field)

@@ -208,21 +208,26 @@ def replay_table(title: str, summ: Mapping[str, Any], sparkline: str, after: Row
 
 def bench_table(loop: Mapping[str, Any], full: Mapping[str, Any] | None, cores: int | None) -> Table:
     """``bench``: the compiled loop, then (if timed) a full learning run with its log."""
-    t = Table(title=f"bench: {loop['world']} (K = {loop['K']} candidates, {loop['mean_steps']:.1f} steps/episode)")
+    team = loop["robots"] > 1
+    steps = f"{loop['mean_steps']:.1f} steps/episode"
+    if team:
+        steps = f"{loop['robots']} robots, {steps}, {loop['mean_robot_steps']:.1f} robot steps/episode"
+    t = Table(title=f"bench: {loop['world']} (K = {loop['K']} candidates, {steps})")
     t.add_column("")
     t.add_column("value", justify="right")
     t.add_column("target", justify="right")
     t.add_row(
         f"loop: episodes/s (best of {loop['repeats']} x {loop['episodes']:,})", f"{loop['episodes_per_s']:,.0f}", ""
     )
-    t.add_row("loop: µs per step", f"{loop['us_per_step']:.2f}", "")
-    t.add_row("loop: ns per candidate per step", f"{loop['ns_per_candidate_step']:.2f}", "≤ 4")
+    per = "robot step" if team else "step"
+    t.add_row(f"loop: µs per {per}", f"{loop['us_per_step']:.2f}", "")
+    t.add_row(f"loop: ns per candidate per {per}", f"{loop['ns_per_candidate_step']:.2f}", "" if team else "≤ 4")
     t.add_row("loop: projected 10^6 episodes", f"{loop['projected_s_1e6']:.1f} s", "")
     if full is not None:
         t.add_section()
         t.add_row(f"learn + log: {full['episodes']:,} episodes", f"{full['wall_s']:.2f} s", "")
         t.add_row("learn + log: episodes/s", f"{full['episodes_per_s']:,.0f}", "")
-        t.add_row("learn + log: projected 10^6 episodes", f"{full['projected_s_1e6']:.1f} s", "≤ 60 s")
+        t.add_row("learn + log: projected 10^6 episodes", f"{full['projected_s_1e6']:.1f} s", "" if team else "≤ 60 s")
         t.add_row("log: bytes per episode", f"{full['bytes_per_episode']:.0f}", "")
     t.caption = f"load average at start: {loop['load_avg']}; {cores} cores"
     return t
