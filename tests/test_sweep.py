@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from test_sweep_spec import write_spec
 from typer.testing import CliRunner
@@ -146,3 +147,53 @@ def test_ctrl_c_stops_every_worker_keeps_everything_and_exits_130(tmp_path):
         assert 0 < int(r["episodes"]) < 2_000_000
         ckpt = json.loads((Path(r["run_dir"]) / "checkpoint.json").read_text())["episode"]
         assert ckpt == int(r["episodes"])
+
+
+TEAM_COLUMNS = {
+    "R": "R", "success": "success_rate", "robot_robot": "robot_robot_collision_rate",
+    "robot_obstacle": "robot_obstacle_collision_rate", "all_arrived": "all_arrived_rate", "makespan": "makespan",
+    "min_distance": "min_inter_robot_distance",
+}  # fmt: skip
+"""summary.csv's team columns (<name>_before, <name>_after) -> the key `evaluate --json` gives the metric."""
+TEAM_SPEC = """
+name: team
+worlds: [team_swap]
+experiment: team
+episodes: 400
+window: 100
+grid:
+  learning.seed: [0, 1]
+  objective.weight_field: [null, {kind: robot}]
+"""
+
+
+def test_a_team_sweep_scores_every_run_as_evaluate_does(tmp_path):
+    """team_swap (2 robots, the repulsion term), shared and per-robot weights, 2 seeds: every run is a
+    learn run, and the summary's team metrics before and after learning are `evaluate --from RUN`'s."""
+    spec = write_spec(tmp_path, TEAM_SPEC)
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "1", "-q"])
+    assert res.exit_code == 0, res.output
+    rows = list(csv.DictReader(open(out / "summary.csv")))
+    assert [r["status"] for r in rows] == ["done"] * 4
+    for row in rows:
+        run = Path(row["run_dir"])
+        ev = runner.invoke(app, ["evaluate", "--from", str(run), "-n", "100", "--json"])
+        assert ev.exit_code == 0, ev.output
+        doc = json.loads(ev.output)
+        assert doc["seed"] == int(row["learning.seed"])
+        for when, column in (("before", "initial"), ("after", "learned")):
+            scored = json.loads((run / f"{when}.json").read_text())
+            assert scored["team"] == doc[column]["stochastic"]  # exactly
+            assert scored["weights"] == doc[column]["weights"]
+            for short, key in TEAM_COLUMNS.items():
+                v, cell = doc[column]["stochastic"][key], row[f"{short}_{when}"]
+                assert cell == "" if v is None else float(cell) == float(f"{v:.6g}"), (short, when, cell, v)
+        final = json.loads((run / "weights.json").read_text())["final"]  # per-robot weights: robot 0's row
+        assert [float(row[k]) for k in ("b1", "b2", "b3", "b_rep")] == [float(f"{b:.6g}") for b in final]
+        learned = np.array(doc["learned"]["weights"])
+        assert learned.shape == ((2, 4) if "robot" in row["objective.weight_field"] else (4,))
+        assert not np.allclose(learned, 1.0)  # it learned
+        assert float(row["gain"]) == pytest.approx(float(row["R_last"]) - float(row["R_before"]), abs=1e-5)
+    md = (out / "summary.md").read_text()
+    assert "## Teams" in md and md.count("| team_swap |") == 4  # two settings, in both tables

@@ -95,25 +95,20 @@ def test_learn_a_team_logs_plots_and_replays(tmp_path):
     assert len(read_log(out)) == 2000
 
 
-def test_one_robot_commands_refuse_a_team_naming_it(tmp_path):
-    """sweep and the environment plan one robot: a team is refused (exit 2), not
+def test_the_environment_refuses_a_team_naming_it():
+    """The environment plans one robot: a team is refused (exit 2), not
     silently planned as its first robot; a robots: list of one is the classic world and passes."""
-    from runs_helpers import refused
-
     from pathplan_cli.core.team import one_robot
     from pathplan_cli.env.plan import PlanEnv
     from pathplan_cli.errors import PathplanError
 
-    spec = tmp_path / "s.yaml"
-    spec.write_text(f"worlds: [{SWAP}]\nexperiment: {TEAM}\ngrid: {{learning.seed: [0]}}\nepisodes: 100\n")
-    refused(invoke("sweep", spec, "--out", tmp_path / "sw", "--workers", "1"), "team_swap", "sweep")
     try:
         PlanEnv(SWAP, TEAM)
         raise AssertionError("the environment accepted a team")
     except PathplanError as err:
         assert "team_swap" in str(err) and "2 robots" in str(err)
     one = load_world(SWAP).model_copy(update={"robots": load_world(SWAP).robots[:1]})
-    one_robot(one, load_experiment(ROOT / "experiments" / "paper.yaml"), "tune")  # passes
+    one_robot(one, load_experiment(ROOT / "experiments" / "paper.yaml"), "the environment")  # passes
 
 
 def test_bench_times_a_team_on_the_episodes_learn_logs(tmp_path):

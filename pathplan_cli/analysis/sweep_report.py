@@ -1,7 +1,7 @@
 """A sweep's results: ``summary.csv`` (one row per run), ``summary.md`` and three figures.
 
 Every number is read back from the run directories (log, ``weights.json``,
-``before.json``), so the summary of a sweep interrupted and resumed is the
+``before.json``, a team's ``after.json``), so the summary of a sweep interrupted and resumed is the
 summary of one never interrupted. Figures: learning curves per setting with a
 band over seeds (one panel per world), the last window's mean R against each
 swept key, and R before and after learning per world.
@@ -27,6 +27,26 @@ COLUMNS = [
     "status", "episodes", "b1", "b2", "b3", "R_before", "R_first", "R_last", "R_time_last", "R_dist_last",
     "gain", "collision_rate", "arrival_rate", "wall_seconds", "error", "run_dir",
 ]  # fmt: skip
+TEAM_STATS = {
+    "R": "R", "success": "success_rate", "robot_robot": "robot_robot_collision_rate",
+    "robot_obstacle": "robot_obstacle_collision_rate", "all_arrived": "all_arrived_rate", "makespan": "makespan",
+    "min_distance": "min_inter_robot_distance",
+}  # fmt: skip
+"""A team's columns (``<short>_before``, ``<short>_after``) -> its key in ``before.json``/``after.json``'s ``team``."""
+TEAM_LABELS = {
+    "R": "R", "success": "success", "robot_robot": "robot-robot coll.", "robot_obstacle": "robot-obstacle coll.",
+    "all_arrived": "all arrive", "makespan": "makespan", "min_distance": "min distance",
+}  # fmt: skip
+
+
+def columns(team: bool) -> list[str]:
+    """``summary.csv``'s columns after the swept keys; a sweep with a team world adds the interaction
+    weights after ``b3`` and the team's metrics before and after learning (:data:`TEAM_STATS`)."""
+    if not team:
+        return COLUMNS
+    j, i = COLUMNS.index("b3") + 1, COLUMNS.index("wall_seconds")
+    metrics = [f"{k}_{when}" for k in TEAM_STATS for when in ("before", "after") if f"{k}_{when}" != "R_before"]
+    return [*COLUMNS[:j], "b_rep", "b_att", *COLUMNS[j:i], *metrics, *COLUMNS[i:]]
 
 
 @dataclass
@@ -56,10 +76,18 @@ def run_row(rec: RunRecord, window: int) -> tuple[dict[str, Any], np.ndarray | N
     w = _json(rec.run_dir / "weights.json") or {}
     row["episodes"] = w.get("episodes")
     row["wall_seconds"] = w.get("wall_seconds")
-    for k, b in enumerate(w.get("final") or []):
-        row[f"b{k + 1}"] = b
     before = _json(rec.run_dir / "before.json")
-    row["R_before"] = before["R"]["mean"] if before else None
+    terms = (before or {}).get("terms", ["goal", "smth", "clsn"])
+    for k, b in enumerate(w.get("final") or []):  # per-robot weights: robot 0's row, as weights.json's "final"
+        row[f"b{k + 1}" if k < 3 else f"b_{terms[k]}"] = b
+    if before is not None and "team" in before:  # a team: its metrics before and after learning
+        after = _json(rec.run_dir / "after.json") or {}
+        for short, key in TEAM_STATS.items():
+            row[f"{short}_before"] = before["team"][key]
+            row[f"{short}_after"] = after.get("team", {}).get(key)
+        row["team"] = True
+    else:
+        row["R_before"] = before["R"]["mean"] if before else None
     curve = None
     if w.get("episodes"):
         try:
@@ -96,6 +124,12 @@ def _setting(rec: RunRecord, keys: list[str]) -> str:
     return " ".join(f"{k.split('.')[-1]}={_cell(rec.params[k])}" for k in keys if k != SEED) or "base"
 
 
+def _some(xs: list) -> str:
+    """:func:`_ms` over the values there are, saying how many runs had one when some had none."""
+    have = [x for x in xs if x is not None]
+    return _ms(have) + (f" ({len(have)} of {len(xs)} runs)" if have and len(have) < len(xs) else "")
+
+
 def _ms(xs: list[float]) -> str:
     xs = [x for x in xs if x is not None]
     if not xs:
@@ -122,6 +156,26 @@ def markdown(keys: list[str], recs: list[RunRecord], rows: list[dict], window: i
     for (world, setting), idx in groups.items():
         cells = [_ms([rows[i].get(k) for i in idx]) for k in stats]
         lines.append(f"| {world} | {setting} | {len(idx)} | " + " | ".join(cells) + " |")
+    teams = {key: idx for key, idx in groups.items() if any(rows[i].get("team") for i in idx)}
+    if teams:
+        names = list(TEAM_LABELS.values())
+        lines += [
+            "",
+            "## Teams",
+            "",
+            f"The team's metrics before -> after learning: the stochastic team at the initial and at the learned "
+            f"weights, {window:,} episodes each, seeded with the run's seed (what `pathplan evaluate --from RUN "
+            f"--episodes {window}` reports); mean ± sd over the setting's runs.",
+            "",
+            "| world | setting | runs | " + " | ".join(names) + " |",
+            "| --- | --- | --- | " + " | ".join("---" for _ in names) + " |",
+        ]
+        for (world, setting), idx in teams.items():
+            cells = [
+                f"{_some([rows[i].get(f'{k}_before') for i in idx])} → {_some([rows[i].get(f'{k}_after') for i in idx])}"
+                for k in TEAM_LABELS
+            ]
+            lines.append(f"| {world} | {setting} | {len(idx)} | " + " | ".join(cells) + " |")
     bad = [(r, row) for r, row in zip(recs, rows) if r.status != "done"]
     if bad:
         lines += ["", "## Runs not finished", "", "| run | status | error |", "| --- | --- | --- |"]
@@ -134,14 +188,13 @@ def markdown(keys: list[str], recs: list[RunRecord], rows: list[dict], window: i
 def write(out: Path, keys: list[str], recs: list[RunRecord], window: int, plots: bool = True) -> list[Path]:
     """Write ``summary.csv``, ``summary.md`` and (``plots``) the figures into ``out``; return the files."""
     rows, curves = zip(*(run_row(r, window) for r in recs)) if recs else ((), ())
+    cols = columns(any(row.get("team") for row in rows))
     try:
         with open(out / "summary.csv", "w", newline="", encoding="utf-8") as f:
             wr = csv.writer(f)
-            wr.writerow(["name", "world", *keys, *COLUMNS])
+            wr.writerow(["name", "world", *keys, *cols])
             for r, row in zip(recs, rows):
-                wr.writerow(
-                    [r.name, r.world, *(_cell(r.params[k]) for k in keys), *(_cell(row.get(c)) for c in COLUMNS)]
-                )
+                wr.writerow([r.name, r.world, *(_cell(r.params[k]) for k in keys), *(_cell(row.get(c)) for c in cols)])
         (out / "summary.md").write_text(markdown(keys, recs, list(rows), window), encoding="utf-8")
     except OSError as err:
         raise PathplanError(f"{out}: cannot write the summary ({err.strerror or err})") from None

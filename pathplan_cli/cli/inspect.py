@@ -26,7 +26,6 @@ from pathplan_cli.cli.options import (
     load,
 )
 from pathplan_cli.cli.outputs import ForceOpt, target
-from pathplan_cli.core.field import flat
 from pathplan_cli.errors import PathplanError
 
 
@@ -57,9 +56,7 @@ def evaluate(
         w, e = rundir.load_inputs(from_run)
         e = config.with_overrides(e, seed=seed, temperature=temperature)
         wj = rundir.load_weights(from_run)
-        columns = {"initial": wj["initial"], "learned": wj["final"]}
-        if "field" in wj:  # a weight-field run: its learned field (Sect. 4.3)
-            columns["learned"] = flat(wj["field"])
+        columns = {"initial": wj["initial"], "learned": rundir.learned_weights(wj)}  # a field's every cell
     else:
         w, e = load(world, experiment, weights=weights, seed=seed, temperature=temperature, weight_field=weight_field)
         columns = {"weights": list(e.objective.weights)}

@@ -46,7 +46,7 @@ def _table(result) -> object:
         rows = list(csv.DictReader(f))
     for row in rows:
         status = row["status"] if row["status"] == "done" else f"[yellow]{row['status']}[/]"
-        b = " ".join(row[k][:6] for k in ("b1", "b2", "b3") if row[k])
+        b = " ".join(row[k][:6] for k in ("b1", "b2", "b3", "b_rep", "b_att") if row.get(k))  # a team's too
         t.add_row(row["name"], status, row["R_before"][:6], row["R_last"][:6], b)
     return t
 

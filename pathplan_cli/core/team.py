@@ -42,7 +42,7 @@ def one_robot(world: World, experiment: Experiment, what: str) -> None:
         why.append("interaction terms (objective.interaction)")
     if why:
         raise PathplanError(
-            f"{world.name}: {' and '.join(why)}; {what} plans one robot (a team: plan, evaluate, learn)"
+            f"{world.name}: {' and '.join(why)}; {what} plans one robot (a team: plan, evaluate, learn, sweep, tune, bench)"
         )
 
 

@@ -127,6 +127,14 @@ def load_weights(run_dir: Path) -> dict:
     return doc
 
 
+def learned_weights(doc: dict) -> list:
+    """The learned weights of :func:`load_weights`' ``doc`` as a run plans with them: ``final``, or a
+    field's every cell (every robot's row with per-robot weights), flat as ``pathplan evaluate --from`` takes them."""
+    from pathplan_cli.core.field import flat
+
+    return flat(doc["field"]).tolist() if "field" in doc else doc["final"]
+
+
 def field_weights(run_dir: Path, state: LearnerState, totals: dict) -> dict:
     """A field run's ``final`` (the start cell's weights, or per-robot weights' robot 0's) and
     ``field`` entry of ``weights.json``."""

@@ -4,6 +4,7 @@
       sweep.yaml                    the spec as given
       <world>/<key>=<value>_.../    one run directory per point (plot, replay, evaluate --from work on it)
         before.json                 the policy at the initial weights, scored once the run is done
+        after.json                  a team's: its metrics at the learned weights (before.json: at the initial)
       summary.csv, summary.md, fig_*.png   (pathplan_cli.analysis.sweep_report)
 
 Running the same sweep again skips finished runs and resumes the others
@@ -27,14 +28,14 @@ import numpy as np
 from pathplan_cli.analysis import sweep_report
 from pathplan_cli.config import dump
 from pathplan_cli.config.sweep import Point, Sweep
-from pathplan_cli.core.team import one_robot
+from pathplan_cli.core.team import is_team
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.runs import rundir as runs
 from pathplan_cli.runs import training
 from pathplan_cli.runs.executors import InProcess, LocalPool
 from pathplan_cli.runs.training import RunSummary, train
 
-BEFORE = "before.json"
+BEFORE, AFTER = "before.json", "after.json"
 
 
 @dataclass
@@ -64,17 +65,44 @@ class SweepResult:
         return any(r.status == "interrupted" for r in self.runs)
 
 
-def _score_initial(run_dir: Path, episodes: int) -> None:
-    """``before.json``: the stochastic policy at the run's initial weights (no learning), seeded like the run."""
+def _scores(run_dir: Path) -> tuple[str, ...]:
+    """The files a finished run of a sweep holds beside its run: ``before.json``, a team's ``after.json`` too."""
+    return (BEFORE, AFTER) if is_team(*runs.load_inputs(run_dir)) else (BEFORE,)
+
+
+def _score(run_dir: Path, episodes: int) -> None:
+    """``before.json``: the stochastic policy at the run's initial weights (no learning), seeded like the run.
+    A team's (``robots:``, or interaction terms): its metrics there and, in ``after.json``, at the learned weights."""
     from pathplan_cli.core.objective import Scene
     from pathplan_cli.learn.evaluate import stochastic
     from pathplan_cli.learn.runner import runner_for
 
     world, exp = runs.load_inputs(run_dir)
+    if is_team(world, exp):
+        return _score_team(run_dir, episodes)
     scene = Scene.build(world, exp)
     b0 = np.asarray(runs.load_weights(run_dir)["initial"], float)
     ev = stochastic(scene, exp, b0, episodes, exp.learning.seed, runner=runner_for(scene, exp)[0])
     runs.write_atomic(run_dir / BEFORE, json.dumps(ev, indent=2))
+
+
+def _score_team(run_dir: Path, episodes: int) -> None:
+    """A team's ``before.json`` and ``after.json``: ``{weights, seed, terms, team}``, ``team`` the metrics
+    of :func:`~pathplan_cli.learn.team_metrics.team_stats` at the initial and at the learned weights,
+    ``episodes`` each, seeded like the run: what ``pathplan evaluate --from RUN --episodes N`` reports."""
+    from pathplan_cli.core.team import TeamScene
+    from pathplan_cli.learn.runner import runner_for
+    from pathplan_cli.learn.team_metrics import team_episodes, team_stats
+
+    world, exp = runs.load_inputs(run_dir)
+    team = TeamScene.build(world, exp)
+    runner = runner_for(team, exp)[0]
+    wj = runs.load_weights(run_dir)
+    for name, b in ((BEFORE, wj["initial"]), (AFTER, runs.learned_weights(wj))):
+        b = np.asarray(b, float)
+        stats = team_stats(team_episodes(team, exp, b, episodes, exp.learning.seed, runner))
+        doc = {"weights": b.tolist(), "seed": exp.learning.seed, "terms": list(team.term_names), "team": stats}
+        runs.write_atomic(run_dir / name, json.dumps(doc, indent=2))
 
 
 def run_job(job: tuple[str, int], report: Callable[[int, int], None], stop: Callable[[], bool]) -> dict[str, Any]:
@@ -82,8 +110,8 @@ def run_job(job: tuple[str, int], report: Callable[[int, int], None], stop: Call
     run_dir, before_episodes = Path(job[0]), job[1]
     try:
         s = train(run_dir, on_progress=lambda st, total, rate, rbar: report(st.episode, total), should_stop=stop)
-        if s.finished and not (run_dir / BEFORE).exists():
-            _score_initial(run_dir, before_episodes)
+        if s.finished and not all((run_dir / f).exists() for f in _scores(run_dir)):
+            _score(run_dir, before_episodes)
         return {"status": "done" if s.finished else "interrupted", "episodes": s.episodes, "error": ""}
     except Exception as err:  # reported in the summary; the other runs go on
         msg = str(err) if isinstance(err, PathplanError) else f"{type(err).__name__}: {err}"
@@ -97,8 +125,6 @@ def _same_inputs(run_dir: Path, p: Point) -> bool:
 
 def prepare(sweep: Sweep, out: Path) -> list[Path]:
     """The run directory of every point: existing ones checked against the spec, then new ones made."""
-    for p in sweep.points:
-        one_robot(p.world, p.experiment, f"sweep ({p.world_file})")
     dirs = [out / p.name for p in sweep.points]
     for d, p in zip(dirs, sweep.points):
         if (d / "experiment.yaml").exists() and not _same_inputs(d, p):
@@ -116,7 +142,8 @@ def prepare(sweep: Sweep, out: Path) -> list[Path]:
 
 def _done(run_dir: Path, total: int) -> bool:
     try:
-        return runs.load_checkpoint(run_dir)[0].episode >= total and (run_dir / BEFORE).exists()
+        done = runs.load_checkpoint(run_dir)[0].episode >= total
+        return done and all((run_dir / f).exists() for f in _scores(run_dir))
     except PathplanError:
         return False
 
