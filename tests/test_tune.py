@@ -337,3 +337,27 @@ def test_per_robot_weights_on_worlds_of_different_teams_are_refused(team, tmp_pa
                  "-o", tmp_path / "t", "-q")  # fmt: skip
     refused(res, "objective.weight_field", "team_swap: 2 robots", "team_crossing: 4 robots")
     assert not (tmp_path / "t").exists()
+
+
+def test_a_step_weight_field_is_tuned_cell_by_cell(setup, tmp_path):
+    """A step field's every cell is a row of the tuned weights, as `learn --weight-field` learns them
+    (REINFORCE bit for bit; the black-box tuners search every cell's three weights)."""
+    d, worlds, e, _ = setup
+    data = e.model_dump()
+    data["objective"]["weight_field"] = {"kind": "step", "cells": [2, 2]}
+    field = config.parse(config.Experiment, data, "field")
+    ws = Worlds(worlds[:1], field)
+    names = [f"c{c}.b{k}" for c in range(4) for k in (1, 2, 3)]
+    assert ws.names == names and ws.x0.shape == (4, 3)
+    res = tn.tune(worlds[:1], field, tn.Spec("reinforce", 2000, 2, n=50, holdout=100), tmp_path / "r", prepared=ws,
+                  plots=False)  # fmt: skip
+    out = invoke("learn", d / "small.yaml", "-n", 2000, "--seed", 2, "--weight-field", "2,2", "--out", tmp_path / "run",
+                 "-q", "--no-plots")  # fmt: skip
+    assert out.exit_code == 0, out.output
+    learned = json.loads((tmp_path / "run/weights.json").read_text())["field"]
+    assert res.weights == np.reshape(learned["final"], (4, 3)).tolist()
+    res = tn.tune(worlds[:1], field, tn.Spec("random", 400, 0, n=50, holdout=100), tmp_path / "b", prepared=ws,
+                  plots=False)  # fmt: skip
+    rows = _trace(tmp_path / "b")
+    assert list(rows[0])[4:] == names and res.simulated == res.used == 400
+    assert len({float(rows[0][k]) for k in names}) == 12  # every cell's weights drawn on their own

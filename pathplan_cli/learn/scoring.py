@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pathplan_cli.config import Experiment, World
+from pathplan_cli.core.objective import TERMS
 from pathplan_cli.core.team import TeamScene, build_scene
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn.budget import Budget
@@ -76,7 +77,8 @@ def weight_names(worlds: list[World], experiment: Experiment) -> list[str]:
     """A name per tuned weight, in the order of ``start_weights(...).ravel()``: ``b1, b2, b3``, then
     ``b_rep``, ``b_att``; per-robot weights prefixed by the robot (``east.b1``; ``r0.b1`` where
     the worlds name their robots differently), a step field's by the cell (``c0.b1``)."""
-    terms = ["b1", "b2", "b3", *(f"b_{name}" for name, _ in experiment.objective.interaction_terms())]
+    terms = [f"b{k + 1}" for k in range(len(TERMS))]  # the paper's b1, b2, b3
+    terms += [f"b_{name}" for name, _ in experiment.objective.interaction_terms()]
     b = start_weights(worlds, experiment)
     if b.ndim == 1:
         return terms
