@@ -68,6 +68,17 @@ def _json(path: Path) -> dict | None:
         return None
 
 
+def _weight_columns(run_dir: Path) -> list[str]:
+    """The columns of a run's weights: ``b1, b2, b3``, then ``b_rep``, ``b_att`` as its experiment has them."""
+    from pathplan_cli.config import load_experiment
+
+    try:
+        terms = load_experiment(run_dir / "experiment.yaml").objective.interaction_terms()
+    except PathplanError:
+        terms = []  # unreadable inputs: the paper's three, the run's error says why
+    return ["b1", "b2", "b3", *(f"b_{name}" for name, _ in terms)]
+
+
 def run_row(rec: RunRecord, window: int) -> tuple[dict[str, Any], np.ndarray | None]:
     """The summary row of one run and its learning curve (window means of R), None without a log."""
     from pathplan_cli.runlog import read_log
@@ -76,10 +87,9 @@ def run_row(rec: RunRecord, window: int) -> tuple[dict[str, Any], np.ndarray | N
     w = _json(rec.run_dir / "weights.json") or {}
     row["episodes"] = w.get("episodes")
     row["wall_seconds"] = w.get("wall_seconds")
+    for name, b in zip(_weight_columns(rec.run_dir), w.get("final") or []):  # per-robot weights: robot 0's row
+        row[name] = b
     before = _json(rec.run_dir / "before.json")
-    terms = (before or {}).get("terms", ["goal", "smth", "clsn"])
-    for k, b in enumerate(w.get("final") or []):  # per-robot weights: robot 0's row, as weights.json's "final"
-        row[f"b{k + 1}" if k < 3 else f"b_{terms[k]}"] = b
     if before is not None and "team" in before:  # a team: its metrics before and after learning
         after = _json(rec.run_dir / "after.json") or {}
         for short, key in TEAM_STATS.items():
