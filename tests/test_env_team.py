@@ -4,6 +4,7 @@ observation, and the planner step for step (agents taking the planner's choices 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import warnings
 
@@ -94,7 +95,8 @@ def test_the_planners_draws_in_the_env_are_the_stochastic_team_episode():
         for b in (shared, rows):
             for seed in range(4):
                 u = np.random.default_rng(seed).random(team.draws)
-                ep = team_rollout(team, b, e.policy.temperature, e.reward, uniforms=u)
+                scene = dataclasses.replace(team, per_robot=b.ndim == 2)  # rows: robot i plans with row i
+                ep = team_rollout(scene, b, e.policy.temperature, e.reward, uniforms=u)
                 check_same_episode(env, ep, *play(env, planner(env, b, u), seed))
                 arrivals = {r.arrival_time for r in ep.robots}
                 seen |= {"arrival"} if arrivals - {None} else set()

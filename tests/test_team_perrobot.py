@@ -203,18 +203,20 @@ def test_bad_per_robot_input_exits_2_naming_the_field(tmp_path, per_robot_yaml):
     refused(invoke("plan", ROOT / "worlds" / "fig1.yaml", "-e", p), "objective.weight_field", "fig1", "one robot")
     refused(invoke("learn", ROOT / "worlds" / "fig1.yaml", "-e", p, "--out", tmp_path / "r1"), "objective.weight_field")
     assert not (tmp_path / "r1").exists()
-    # cells on a robot field; a step field on a team
+    # cells on a robot field
     for wf, words in (
         ({"kind": "robot", "cells": [2, 2]}, ["cells", "robot"]),
-        ({"kind": "step", "cells": [2, 2]}, ["weight_field", "interaction"]),
         ({"kind": "step"}, ["cells"]),
         ({"kind": "cell"}, ["kind"]),
     ):
         data["objective"]["weight_field"] = wf
         p.write_text(yaml.safe_dump(data))
         refused(invoke("plan", SWAP, "-e", p), str(p), *words)
-    # a step field on a team world without interaction terms
-    data["objective"].pop("interaction")
-    data["objective"]["weight_field"] = {"kind": "step", "cells": [2, 2]}
-    p.write_text(yaml.safe_dump(data))
-    refused(invoke("plan", SWAP, "-e", p), "objective.weight_field", "step")
+    # a step field on a team, with and without interaction terms, plans (one model: the field is shared)
+    for drop in (False, True):
+        if drop:
+            data["objective"].pop("interaction")
+        data["objective"]["weight_field"] = {"kind": "step", "cells": [2, 2]}
+        p.write_text(yaml.safe_dump(data))
+        res = invoke("plan", SWAP, "-e", p, "--deterministic")
+        assert res.exit_code == 0, res.output

@@ -18,14 +18,14 @@ def team_scene(w: World, e: Experiment):
     return TeamScene.build(w, e)
 
 
-def weights_of(e: Experiment, learned, robots: int) -> np.ndarray:
-    """The weights to plan with: the initial (3 + m,), or ``learned``, shared (3 + m,) or, with
-    per-robot weights, one row per robot (R, 3 + m)."""
+def weights_of(e: Experiment, learned, team) -> np.ndarray:
+    """The weights to plan with: the initial (3 + m,), or ``learned`` in any shape the team's
+    weight selector takes (shared, per robot, per cell of a step field)."""
     b = np.array(e.objective.initial_weights()) if learned is None else np.asarray(learned, float)
-    K = 3 + len(e.objective.interaction_terms())
-    per_robot = e.objective.weight_field is not None and b.shape == (robots, K)
-    if b.shape != (K,) and not per_robot:
-        raise PathplanError(f"weights {b.tolist()}: the team's objective has {K} terms")
+    try:
+        team.rows(b)
+    except ValueError as err:
+        raise PathplanError(f"weights {np.round(b, 6).tolist()}: {err}") from None
     return b
 
 
@@ -41,7 +41,7 @@ def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bo
     from pathplan_cli.learn.team_metrics import checked_team_rollout as checked
 
     team = team_scene(w, e)
-    b = weights_of(e, learned, team.size)
+    b = weights_of(e, learned, team)
     T, s = e.policy.temperature, e.learning.seed
     uniforms = None if deterministic else np.random.default_rng(s).random(team.draws)
     ep = checked(team, e, b, uniforms)
@@ -81,9 +81,9 @@ def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as
     runner, note = runner_for(team, e)
     if note:
         out.print(f"[yellow]note:[/] {note}")
-    columns = {"initial": weights_of(e, None, team.size)}
+    columns = {"initial": weights_of(e, None, team)}
     if learned is not None:
-        columns["learned"] = weights_of(e, learned, team.size)
+        columns["learned"] = weights_of(e, learned, team)
     doc = {
         "world": w.name,
         "robots": list(team.names),

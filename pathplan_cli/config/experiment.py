@@ -87,14 +87,6 @@ class Objective(_Strict):
     interaction: Interaction | None = None
     """Terms between robots, columns 4, 5 of the objective after E_clsn; ``None``: none."""
 
-    @model_validator(mode="after")
-    def _field_or_team(self) -> Objective:
-        if self.weight_field is not None and self.weight_field.kind == "step" and self.interaction is not None:
-            raise ValueError(
-                "`weight_field`: a `step` field is not available with `interaction` terms (`kind: robot` is)"
-            )
-        return self
-
     @model_serializer(mode="wrap")
     def _omit_global(self, handler):
         # A global run's files stay as they were before weight fields and teams existed.

@@ -30,14 +30,15 @@ def cell_of(x: float, y: float, W: float, H: float, nx: int, ny: int) -> int:
 
 
 def start_field(weights, cells: tuple[int, int]) -> np.ndarray:
-    """Every cell's weights at ``weights`` (3,): shape ``(nx * ny, 3)``."""
+    """Every cell's weights at ``weights`` (n,): shape ``(nx * ny, n)``."""
     nx, ny = cells
     return np.tile(np.asarray(weights, dtype=float), (nx * ny, 1))
 
 
 def as_field(b: np.ndarray) -> np.ndarray:
-    """Weights ``(3,)`` (global) or ``(C, 3)`` (a field) as ``(C, 3)``: a view, no copy."""
-    return np.asarray(b, dtype=float).reshape(-1, 3)
+    """Weights ``(n,)`` (global) or ``(C, n)`` (a field) as ``(C, n)``: a view, no copy."""
+    b = np.asarray(b, dtype=float)
+    return b.reshape(-1, b.shape[-1])
 
 
 def centres(W: float, H: float, nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
@@ -48,11 +49,12 @@ def centres(W: float, H: float, nx: int, ny: int) -> tuple[np.ndarray, np.ndarra
 def field_doc(b: np.ndarray, cells: tuple[int, int], initial) -> dict:
     """``weights.json``'s ``field`` entry: ``cells``, ``initial`` and ``final`` as ``[ix][iy][k]``."""
     nx, ny = cells
+    n = len(initial)
     return {
         "kind": "step",
         "cells": [nx, ny],
-        "initial": start_field(initial, cells).reshape(nx, ny, 3).tolist(),
-        "final": as_field(b).reshape(nx, ny, 3).tolist(),
+        "initial": start_field(initial, cells).reshape(nx, ny, n).tolist(),
+        "final": as_field(b).reshape(nx, ny, n).tolist(),
     }
 
 
@@ -69,8 +71,7 @@ def robot_field_doc(b: np.ndarray, names, initial) -> dict:
 
 
 def flat(doc_field: dict, key: str = "final") -> np.ndarray:
-    """A ``field`` entry's weights: a ``step`` field's ``[ix][iy][k]`` as ``(nx * ny, 3)``, cell
+    """A ``field`` entry's weights: a ``step`` field's ``[ix][iy][k]`` as ``(nx * ny, 3 + m)``, cell
     ``ix * ny + iy``; a ``robot`` field's ``[i][k]`` as ``(R, 3 + m)``."""
-    if doc_field.get("kind") == "robot":
-        return np.asarray(doc_field[key], dtype=float)
-    return np.asarray(doc_field[key], dtype=float).reshape(-1, 3)
+    b = np.asarray(doc_field[key], dtype=float)
+    return b if doc_field.get("kind") == "robot" else b.reshape(-1, b.shape[-1])

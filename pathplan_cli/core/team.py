@@ -142,11 +142,13 @@ class TeamScene:
 
     def rows(self, weights) -> np.ndarray:
         """The weights as ``(robot rows, cells, terms)``: robot ``i`` at cell ``c`` plans with
-        ``rows[i if per_robot else 0, c]``. Accepts ``(n,)`` shared, ``(R, n)`` per robot,
+        ``rows[i if per_robot else 0, c]``. Accepts ``(n,)`` shared (every row), ``(R, n)`` per robot,
         ``(C, n)`` per cell, ``(R, C, n)`` or ``(R * C, n)`` per robot and cell."""
         b = np.asarray(weights, dtype=float)
         n, C = self.n_terms, self.n_cells
         R = self.size if self.per_robot else 1
+        if b.shape == (n,):  # one vector: every row the same
+            return np.broadcast_to(b, (R, C, n))
         if b.size != R * C * n or b.shape[-1] != n:
             per = f"{R} robot rows x {C} cells x {n} terms {self.term_names}"
             raise ValueError(f"weights of shape {b.shape}, the scene plans with {per}")
@@ -300,9 +302,11 @@ def team_rollout(
     R_team, R_time, R_dist = combine(parts, team.combine)
     total = _robot_sum(elig)
     if team.per_robot:
-        gradient = cell_elig.reshape(b.shape) if C > 1 else elig.copy()
+        gradient = cell_elig if C > 1 else elig.copy()
     else:
-        gradient = _robot_sum(cell_elig).reshape(b.shape) if C > 1 else total.copy()
+        gradient = _robot_sum(cell_elig) if C > 1 else total.copy()
+    if gradient.size == b.size:  # shaped like the weights given (one vector on a field: a row per cell)
+        gradient = gradient.reshape(b.shape)
     return TeamEpisode(
         robots=tuple(episodes),
         names=team.names,

@@ -35,7 +35,7 @@ def team_episodes(
     """One row per stochastic episode at fixed ``weights``: R, arrived (all), rr (a robot-robot
     collision), ro (a robot-obstacle collision), makespan, sum_arrival (NaN unless all
     arrived), min_distance, max_distance (:func:`max_distance`), robot_arrived (n, R)."""
-    b = np.asarray(weights, float).copy()
+    b = np.array(team.rows(weights)).reshape(-1, team.n_terms)  # every weight row, as the runners take them
     frozen = experiment.model_copy(
         update={"learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0})}
     )

@@ -37,7 +37,11 @@ FIELDS = (
     ("b1", 6, -_F.TYPE_DOUBLE),  # per cell c = ix * ny + iy
     ("b2", 7, -_F.TYPE_DOUBLE),
     ("b3", 8, -_F.TYPE_DOUBLE),
+    ("b_rep", 9, -_F.TYPE_DOUBLE),  # a team's interaction weights, where the experiment has them
+    ("b_att", 10, -_F.TYPE_DOUBLE),
 )
+COLUMNS = {"goal": "b1", "smth": "b2", "clsn": "b3", "rep": "b_rep", "att": "b_att"}
+"""The message's field of each term of the objective (``TeamScene.term_names``)."""
 
 
 def file_descriptor() -> descriptor_pb2.FileDescriptorProto:
@@ -64,13 +68,14 @@ def _build_class():
 FieldMessage = _build_class()
 
 
-def encode(episode: int, b: np.ndarray, cells: tuple[int, int], W: float, H: float) -> bytes:
-    """One ``pathplan.WeightField``; ``b`` (nx * ny, 3)."""
-    b = np.asarray(b, dtype=float).reshape(-1, 3)
+def encode(
+    episode: int, b: np.ndarray, cells: tuple[int, int], W: float, H: float, terms=("goal", "smth", "clsn")
+) -> bytes:
+    """One ``pathplan.WeightField``; ``b`` (nx * ny, n) with a column per term of ``terms``."""
+    b = np.asarray(b, dtype=float).reshape(-1, len(terms))
     m = FieldMessage(episode=int(episode), nx=int(cells[0]), ny=int(cells[1]), width=float(W), height=float(H))
-    m.b1.extend(b[:, 0].tolist())
-    m.b2.extend(b[:, 1].tolist())
-    m.b3.extend(b[:, 2].tolist())
+    for k, term in enumerate(terms):
+        getattr(m, COLUMNS[term]).extend(b[:, k].tolist())
     return m.SerializeToString()
 
 
@@ -78,7 +83,7 @@ def scene(b: np.ndarray, cells: tuple[int, int], W: float, H: float, initial, ti
     """``/field_scene``: one flat cube per cell under the paths (z < 0), coloured by ``b3`` against
     its initial value (blue lower, grey equal, red higher; full colour at a change of 100 %)."""
     nx, ny = cells
-    b = np.asarray(b, dtype=float).reshape(-1, 3)
+    b = np.asarray(b, dtype=float).reshape(nx * ny, -1)
     b30 = float(initial[2]) if abs(float(initial[2])) > 1e-12 else 1.0
     up = SceneUpdate()
     e = up.entities.add(id="weight_field", frame_id=FRAME)
@@ -100,7 +105,7 @@ def scene(b: np.ndarray, cells: tuple[int, int], W: float, H: float, initial, ti
 
 @dataclass
 class FieldHistory:
-    """The ``/field`` messages of a run: ``episodes`` (n,), ``b`` (n, nx * ny, 3), the layout."""
+    """The ``/field`` messages of a run: ``episodes`` (n,), ``b`` (n, nx * ny, 3 + m), the layout."""
 
     episodes: np.ndarray
     b: np.ndarray
@@ -110,7 +115,7 @@ class FieldHistory:
 
     def grid(self, i: int = -1) -> np.ndarray:
         """Message ``i``'s weights as ``[ix][iy][k]``."""
-        return self.b[i].reshape(self.cells[0], self.cells[1], 3)
+        return self.b[i].reshape(self.cells[0], self.cells[1], -1)
 
 
 def read_fields(run_dir: str | Path) -> FieldHistory | None:
@@ -126,7 +131,8 @@ def read_fields(run_dir: str | Path) -> FieldHistory | None:
                 for _s, _c, msg in make_reader(fh).iter_messages(topics=[TOPIC_FIELD]):
                     m = FieldMessage.FromString(msg.data)
                     layout = ((int(m.nx), int(m.ny)), float(m.width), float(m.height))
-                    got[int(m.episode)] = np.stack([m.b1, m.b2, m.b3], axis=1)
+                    cols = [m.b1, m.b2, m.b3] + [c for c in (m.b_rep, m.b_att) if len(c)]
+                    got[int(m.episode)] = np.stack(cols, axis=1)
         except Exception as err:  # a damaged or truncated file: keep what was read
             if not got:
                 raise PathplanError(f"{path}: cannot read the /field channel ({err})") from None

@@ -115,7 +115,8 @@ class _LogFile:
         t = log_time(max(episodes - 1, 0))
         cells = tuple(self.experiment.objective.weight_field.cells)
         W, H = float(self.world.arena.width), float(self.world.arena.height)
-        self.w.add_message(self.ch_field, t, field_log.encode(episodes, b, cells, W, H), t)
+        terms = ["goal", "smth", "clsn"] + [name for name, _ in self.experiment.objective.interaction_terms()]
+        self.w.add_message(self.ch_field, t, field_log.encode(episodes, b, cells, W, H, terms), t)
         up = field_log.scene(b, cells, W, H, self.experiment.objective.weights, t)
         self.w.add_message(self.ch_field_scene, t, up.SerializeToString(), t)
 
