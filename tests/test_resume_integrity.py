@@ -213,3 +213,14 @@ def test_after_kill_9_weights_json_agrees_with_the_checkpoint(tmp_path):
     assert ck["episode"] >= 6000
     assert (w["episodes"], w["final"]) == (ck["episode"], ck["b"])
     assert w["collision_episodes"] == ck["totals"]["collision_episodes"]
+
+
+def test_b_and_grad_of_different_lengths_are_refused(run):
+    """3 weights and a gradient of 4 are each valid alone (a team has 3 to 5), but not together."""
+    path = run / "checkpoint.json"
+    ck = json.loads(path.read_text())
+    assert len(ck["b"]) == 3
+    path.write_text(json.dumps({**ck, "grad": [0.0, 0.0, 0.0, 0.0]}))
+    before = snapshot(run)
+    refused(invoke("learn", "--resume", run, *MORE), str(path), "'b' and 'grad'")
+    assert snapshot(run) == before
