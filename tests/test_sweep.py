@@ -90,6 +90,19 @@ def test_an_interrupted_sweep_resumes_and_a_finished_run_is_skipped(spec, tmp_pa
     assert weights(out) == reference  # the resumed runs end where uninterrupted ones do
 
 
+def test_a_run_killed_between_training_and_scoring_is_scored_on_the_rerun(spec, tmp_path):
+    """A finished run without ``before.json`` (killed after training, before scoring) is not done."""
+    sw = load_sweep(spec)
+    out = tmp_path / "out"
+    assert [r.status for r in run_sweep(sw, out, InProcess(), plots=False).runs] == ["done"] * 4
+    before = out / sw.points[0].name / "before.json"
+    scored = before.read_text()
+    before.unlink()
+    res = run_sweep(sw, out, InProcess(), plots=False)
+    assert [r.status for r in res.runs] == ["done"] * 4
+    assert before.read_text() == scored  # scored again, with the run's seed: the same numbers
+
+
 def test_a_failing_run_is_reported_and_the_others_finish(spec, tmp_path):
     sw = load_sweep(spec)
     out = tmp_path / "out"
