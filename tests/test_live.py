@@ -230,6 +230,36 @@ def test_the_rate_is_bounded_whatever_the_episode_rate(watched):
         assert gaps.min() >= 0.9 / live.RATE_HZ, (topic, gaps.min())
 
 
+def test_the_rate_reaches_its_bound_when_chunks_come_faster(monkeypatch):
+    """On a simulated clock, chunks every 30 ms for 3 s: about RATE_HZ sends a second, never more."""
+    clock = [0.0]
+    monkeypatch.setattr(live, "time", SimpleNamespace(monotonic=lambda: clock[0], time_ns=time.time_ns))
+    server = live.LiveServer(config.load_world("worlds/fig1.yaml"), port=0)
+    sent: dict[str, list[float]] = {}
+
+    class Recorder:
+        def __init__(self, topic: str) -> None:
+            self.topic = topic
+
+        def log(self, msg, log_time: int) -> None:
+            sent.setdefault(self.topic, []).append(clock[0])
+
+    try:
+        server.ch_path, server.ch_progress = Recorder(live.TOPIC_PATH), Recorder(live.TOPIC_PROGRESS)
+        server.ch_scalars = Recorder(live.TOPIC_SCALARS)
+        batch, state = _big_batch(10, 5), SimpleNamespace(episode=10, b=np.ones(3))
+        for i in range(100):
+            clock[0] = 0.03 * i
+            server.publish(batch, state, 1000, 1.0)
+    finally:
+        server.stop()
+    seconds = 0.03 * 99
+    for topic in (live.TOPIC_PATH, live.TOPIC_PROGRESS, live.TOPIC_SCALARS):
+        times = np.array(sent[topic])
+        assert np.diff(times).min() >= 1 / live.RATE_HZ - 1e-9, topic  # never faster than the bound
+        assert len(times) >= 0.5 * live.RATE_HZ * seconds, (topic, len(times))  # and not far slower
+
+
 def test_the_log_is_written_as_without_live(watched):
     from pathplan_cli.runlog import read_log
 
