@@ -141,6 +141,33 @@ def test_kernel_matches_reference_with_a_field_and_unvisited_cells_never_change(
 
 
 # ------------------------------------------------------------------ files: weights.json, /field, resume
+def test_kernel_matches_reference_where_the_robot_stands_beyond_the_far_edges():
+    """b3 = 0: nothing keeps the robot in the arena; near the goal at the top right it stands at x >= W and
+    y >= H, which the field's clamp must put in the last column and row, as the reference does."""
+    from test_kernels import assert_agree, experiment, small
+
+    world = small(start=[40, 30], goal=[58, 48], goal_radius=1.5, max_steps=30, obstacles=[])
+    e = config.with_overrides(experiment(weights=(1.0, 1.0, 0.0), temperature=20.0, epsilon=1e-3),
+                              weight_field={"cells": [3, 2]})  # fmt: skip
+    scene = Scene.build(world, e)
+    n = 24
+    b0 = LearnerState.start(e).b + np.linspace(0.0, 0.5, 18).reshape(6, 3) * [1, 1, 0]  # each cell its b1, b2
+    runs = []
+    for runner in (reference_chunk, make_runner(scene, e)):
+        st = LearnerState.start(e)
+        st.b = b0.copy()
+        st.rng = np.random.default_rng(5)
+        buf = EpisodeBatch.empty(n, scene.max_steps)
+        runner(scene, e, st, st.rng.random((n, scene.max_steps)), buf)
+        runs.append((st, buf))
+    assert_agree(*runs)  # trajectories exactly, weights to rounding
+    ref = runs[0][1]
+    stood = np.concatenate([ref.positions[i, : ref.steps[i]] for i in range(n)])
+    assert (stood[:, 0] >= world.arena.width).any() and (stood[:, 1] >= world.arena.height).any()
+    assert (ref.R[:n] > 0).any()  # and learning moved the weights
+    assert not np.array_equal(runs[0][0].b, b0)
+
+
 def test_field_run_files_resume_bit_for_bit_and_plots(tmp_path):
     whole, part = tmp_path / "whole", tmp_path / "part"
     common = ("--seed", 1, "--weight-field", "3,2", "--quiet", "--path-every", 0)
