@@ -1,5 +1,6 @@
 """Generated worlds: valid, solvable (checked independently of the search), deterministic, measured."""
 
+import importlib
 from pathlib import Path
 
 import numpy as np
@@ -103,6 +104,24 @@ def test_a_wall_across_the_room_is_unsolvable():
     assert path is not None
     check_path(room([gap]), path.positions)
     assert path.positions[:, 1].min() < 20
+
+
+def test_an_unsolvable_draw_is_drawn_again(monkeypatch):
+    """The first draw gets a wall across the room between the corners: generate throws it away."""
+    gen = importlib.import_module("pathplan_cli.worldgen.generate")  # the module, not its function
+    p = gen.Params(width=60, height=60, density=(0.05, 0.05))
+    wall = {"type": "rectangle", "min": [25, -1], "max": [35, 61]}  # start and goal are in opposite corners
+    real, draws = gen._clutter, []
+
+    def clutter(*args):
+        draws.append(real(*args))
+        return draws[-1] + [wall] if len(draws) == 1 else draws[-1]
+
+    monkeypatch.setattr(gen, "_clutter", clutter)
+    made = gen.generate(0, 0, p, "w")
+    assert len(draws) == 2
+    assert len(made.world.obstacles) == len(draws[1])  # the second draw, without the wall
+    assert shortest_path(made.world) is not None
 
 
 def test_a_segment_that_cuts_a_corner_is_not_an_edge():
