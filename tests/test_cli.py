@@ -150,3 +150,20 @@ def test_sigterm_outside_learn_exits_130(tmp_path):
     proc.send_signal(signal.SIGTERM)
     proc.communicate(timeout=60)
     assert proc.returncode == 130
+
+
+@pytest.mark.parametrize(
+    "command, says", [("plan", "Replace an existing --plot file."), ("replay", "--gif or --export-csv")]
+)
+def test_force_help_says_what_it_does_for_the_command(command, says):
+    res = CliRunner().invoke(app, [command, "--help"], env={"COLUMNS": "250"}, terminal_width=250)
+    line = next(ln for ln in res.output.splitlines() if "--force" in ln)
+    assert says in line and "learn" not in line, line
+
+
+def test_evaluate_json_has_one_level_of_weights():
+    res = invoke("evaluate", "-n", 5, "--json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    assert set(doc) == {"world", "temperature", "episodes", "weights", "deterministic", "stochastic"}
+    assert doc["weights"] == [1.0, 1.0, 1.0] and doc["stochastic"]["episodes"] == 5

@@ -183,7 +183,7 @@ def test_a_world_the_kernel_cannot_tabulate_learns_on_the_reference_loop(tmp_pat
     assert len(read_log(tmp_path / "odd")) == 20
     res = invoke("evaluate", f, "--episodes", 5, "--json")
     assert res.exit_code == 0 and "NumPy reference loop" in res.stderr
-    assert json.loads(res.stdout)["weights"]["stochastic"]["episodes"] == 5
+    assert json.loads(res.stdout)["stochastic"]["episodes"] == 5
 
 
 def test_evaluate_from_a_run_shows_initial_and_learned(world, tmp_path):

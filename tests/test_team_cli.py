@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import yaml
 from runs_helpers import invoke
 
 from pathplan_cli.config import load_experiment, load_world
@@ -50,7 +51,7 @@ def test_plan_deterministic_swap_and_its_figure(tmp_path):
 def test_evaluate_reports_the_multi_robot_metrics():
     res = invoke("evaluate", SWAP, "-e", TEAM, "-n", "50", "--json")
     assert res.exit_code == 0, res.output
-    doc = json.loads(res.output)["initial"]["stochastic"]
+    doc = json.loads(res.output)["stochastic"]
     for key in ("success_rate", "robot_robot_collision_rate", "robot_obstacle_collision_rate", "makespan",
                 "sum_of_arrival_times", "min_inter_robot_distance"):  # fmt: skip
         assert key in doc
@@ -154,3 +155,16 @@ def test_replay_gif_draws_each_robot_in_its_colour(tmp_path):
         assert _near(first, colour) > 30
         assert _near(last, colour) > _near(first, colour) + 100  # ... and its whole path by the last frame
     assert _near(last, green) == 0  # a third robot's colour is not used
+
+
+def test_the_team_summary_says_which_team_R_the_experiment_uses(tmp_path):
+    res = invoke("plan", SWAP, "-e", TEAM, "-d")
+    assert res.exit_code == 0, res.output
+    assert "team R (the mean of the robots' R)" in res.output and "worst" not in res.output
+    doc = yaml.safe_load(TEAM.read_text())
+    doc.setdefault("reward", {})["team"] = "worst"
+    (tmp_path / "worst.yaml").write_text(yaml.safe_dump(doc))
+    for command in ("plan", "evaluate"):
+        res = invoke(command, SWAP, "-e", tmp_path / "worst.yaml", *(["-d"] if command == "plan" else ["-n", 10]))
+        assert res.exit_code == 0, res.output
+        assert "team R (the worst robot's R)" in res.output and "mean of the robots" not in res.output, command

@@ -130,7 +130,7 @@ def _eval_R(world, exp, weights, n, seed) -> float:
     w = ",".join(repr(x) for x in weights)
     res = invoke("evaluate", world, "-e", exp, "--weights", w, "--episodes", n, "--seed", seed, "--json")
     assert res.exit_code == 0, res.output
-    return json.loads(res.output)["weights"]["stochastic"]["R"]["mean"]
+    return json.loads(res.output)["stochastic"]["R"]["mean"]
 
 
 def test_pathplan_evaluate_reproduces_the_held_out_score_exactly(setup, tmp_path):

@@ -276,3 +276,24 @@ def test_field_scene_has_one_cell_each_coloured_by_b3():
     assert len(cubes) == 6 and cubes[5].color.r > cubes[0].color.r and cubes[5].pose.position.z < 0
     m = FieldMessage.FromString(encode(7, b, (3, 2), 250.0, 250.0))
     assert (m.episode, m.nx, m.ny) == (7, 3, 2) and list(m.b3) == b[:, 2].tolist()
+
+
+def test_a_field_run_says_which_cell_its_b_is_everywhere(tmp_path):
+    """The bar, the summary and evaluate --from show one cell's b, the start's, and say so."""
+    from runs_helpers import SMALL
+
+    world = tmp_path / "small.yaml"
+    world.write_text(SMALL)  # start (8, 20) in a 60 x 40 arena: cell (0, 2) of 4 x 4
+    out = tmp_path / "r"
+    res = invoke("learn", world, "-n", 3000, "--weight-field", "4,4", "--out", out, "--no-plots")
+    assert res.exit_code == 0, res.output
+    doc = json.loads((out / "weights.json").read_text())
+    start = doc["field"]["final"][0][2]
+    assert doc["final"] == start
+    assert "b* below: the weights of start cell (0, 2) of 4 x 4" in res.output
+    bar = next(ln for ln in res.output.splitlines() if ln.startswith("learn "))
+    assert bar.endswith(" ".join(f"{x:9.3f}" for x in start)), bar
+    assert "weights b, start cell (0, 2) of 4 x 4" in res.output
+    res = invoke("evaluate", "--from", out, "-n", 20)
+    assert res.exit_code == 0, res.output
+    assert "learned: weights b of the start cell (0, 2) of 4 x 4" in res.output

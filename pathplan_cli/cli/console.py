@@ -18,6 +18,15 @@ def emit_json(doc: Any) -> None:
     sys.stdout.write(json.dumps(doc) + "\n")
 
 
+def flat_columns(doc: dict, columns) -> dict:
+    """``evaluate --json``: one weight vector's entries at the top level; ``initial`` and ``learned`` (``--from``)
+    each an entry of their own."""
+    if len(columns) != 1:
+        return doc
+    (name,) = columns
+    return {**{k: v for k, v in doc.items() if k != name}, **doc[name]}
+
+
 def note(msg: str) -> None:
     err.print(f"[yellow]note:[/] {clip(msg)}", highlight=False)
 

@@ -10,7 +10,7 @@ import typer
 
 from pathplan_cli import config
 from pathplan_cli.cli import render
-from pathplan_cli.cli.console import emit_json, note, out, warn
+from pathplan_cli.cli.console import emit_json, flat_columns, note, out, warn
 from pathplan_cli.cli.options import (
     DEFAULT_EXPERIMENT,
     DEFAULT_WORLD,
@@ -25,9 +25,11 @@ from pathplan_cli.cli.options import (
     WorldArg,
     load,
 )
-from pathplan_cli.cli.outputs import ForceOpt, target
+from pathplan_cli.cli.outputs import force_option, target
 from pathplan_cli.core.field import flat
 from pathplan_cli.errors import PathplanError
+
+ReplayForceOpt = force_option("Replace an existing --gif or --export-csv file.")
 
 
 def evaluate(
@@ -73,23 +75,24 @@ def evaluate(
     runner, why = runner_for(scene, e)
     if why:
         note(why)
+    from pathplan_cli.runs.training import reported_row
+
+    row, shown = reported_row(w, e)  # a field: the row shown as its weights (weights.json's ``final``)
     result: dict[str, Any] = {"world": w.name, "temperature": e.policy.temperature, "episodes": episodes}
     for name, b in columns.items():
         det = ev.describe(ev.deterministic(scene, e, np.array(b)))
         sto = ev.stochastic(scene, e, np.array(b), episodes, e.learning.seed, runner=runner)
-        result[name] = {"weights": shown_weights(scene, b), "deterministic": det, "stochastic": sto}
-        if np.ndim(b) == 2:
+        b = np.asarray(b, float)
+        result[name] = {"weights": (b if b.ndim == 1 else b[row]).tolist(), "deterministic": det, "stochastic": sto}
+        if b.ndim == 2:
             result[name]["field"] = np.reshape(b, (*scene.cells, 3)).tolist()
     if as_json:
-        emit_json(result)
+        emit_json(flat_columns(result, columns))
         return
-    out.print(render.evaluate_table(result, list(columns)))
-
-
-def shown_weights(scene, b) -> list[float]:
-    """The 3 weights a table shows: ``b``, or a field's start cell's (as ``weights.json``'s ``final``)."""
-    b = np.asarray(b, float)
-    return b.tolist() if b.ndim == 1 else b[scene.cell(scene.start)].tolist()
+    table = render.evaluate_table(result, list(columns))
+    if "field" in result.get("learned", {}):
+        table.caption = f"learned: weights b of the {shown}; its paths and statistics use every cell's weights"
+    out.print(table)
 
 
 def plot(run_dir: RunArg, window: WindowOpt = 10_000) -> None:
@@ -111,7 +114,7 @@ def replay(
     export_csv: Annotated[Path | None, typer.Option("--export-csv", help="Write per-episode scalars to CSV.")] = None,
     window: WindowOpt = 10_000,
     as_json: JsonOpt = False,
-    force: ForceOpt = False,
+    force: ReplayForceOpt = False,
 ) -> None:
     """Read a run's MCAP log: a summary, one episode, a GIF of it, or a CSV."""
     from pathplan_cli.analysis import replay as rp

@@ -75,7 +75,7 @@ def _serve(live: bool, host: str, port: int, world):
 
 
 def _progress(quiet: bool):
-    """A bar on stderr that fits 80 columns: learn, bar, %, ep/s, time left, mean R, b."""
+    """A bar on stderr that fits 80 columns: learn, bar, %, ep/s, time left, mean R, b (``bname``: which)."""
     from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
 
     return Progress(
@@ -84,7 +84,7 @@ def _progress(quiet: bool):
         TaskProgressColumn(),
         TextColumn("{task.fields[rate]}"),
         TimeRemainingColumn(compact=True),
-        TextColumn("R̄ {task.fields[rbar]}  b {task.fields[b]}"),
+        TextColumn("R̄ {task.fields[rbar]}  {task.fields[bname]}{task.fields[b]}"),
         console=err,
         disable=quiet,
         redirect_stdout=False,
@@ -173,11 +173,21 @@ def _learn(
     from pathplan_cli.runs import training
 
     progress = _progress(quiet)
-    task = progress.add_task("learn", total=None, rate="-", rbar="-", b="-")
+    task = progress.add_task("learn", total=None, rate="-", rbar="-", bname="b", b="-")
+    row: list[int] = []  # a weight field: the row the summaries show (training.reported_row)
 
     def on_progress(st, total, rate, rbar) -> None:
         progress.start()  # on the first report: a bad run directory fails before any bar is drawn
-        b = render.fmt_weights(st.b if st.b.ndim == 1 else st.b.mean(axis=0))  # a weight field: its mean
+        if st.b.ndim == 2 and not row:
+            from pathplan_cli.runs.rundir import load_inputs
+
+            c, label = training.reported_row(*load_inputs(run_dir))
+            row.append(c)
+            progress.console.print(
+                f"b* below: the weights of {label}, as in the summary", highlight=False, markup=False
+            )
+            progress.update(task, bname="b* ")
+        b = render.fmt_weights(st.b if st.b.ndim == 1 else st.b[row[0]])
         progress.update(task, total=total, completed=st.episode, rate=render.fmt_rate(rate), rbar=f"{rbar:.3f}", b=b)
 
     def on_warning(msg: str) -> None:

@@ -3,17 +3,17 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
-ForceOpt = Annotated[
-    bool,
-    typer.Option(
-        "--force",
-        help="Replace existing output files; for learn: run even if the log may not fit the disk or takes over a day.",
-    ),
-]
+
+def force_option(help: str) -> Any:
+    """A command's ``--force``, with its help saying what it does for that command."""
+    return Annotated[bool, typer.Option("--force", help=help)]
+
+
+ForceOpt = force_option("Run even if the log may not fit the disk or takes over a day.")  # learn's
 
 
 def target(path: Path | None, flag: str, suffix: str, force: bool) -> Path | None:

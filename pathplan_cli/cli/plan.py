@@ -22,8 +22,10 @@ from pathplan_cli.cli.options import (
     WorldArg,
     load,
 )
-from pathplan_cli.cli.outputs import ForceOpt, target
+from pathplan_cli.cli.outputs import force_option, target
 from pathplan_cli.errors import PathplanError
+
+PlotForceOpt = force_option("Replace an existing --plot file.")
 
 
 def plan(
@@ -42,7 +44,7 @@ def plan(
     from_run: Annotated[
         Path | None, typer.Option("--from", help="Plan with a run's learned weights (or weight field).")
     ] = None,
-    force: ForceOpt = False,
+    force: PlotForceOpt = False,
 ) -> None:
     """Plan one episode (stochastic at T by default) and report it."""
     from pathplan_cli.core.objective import Scene

@@ -144,7 +144,7 @@ def learn_table(run_dir: Path, s: Any) -> Table:
         ("run directory", str(run_dir)),
         ("episodes", f"{s.episodes:,} of {s.total:,}{since}{left}"),
         ("wall time", f"{s.wall_seconds:.1f} s in all ({rate:,.0f} episodes/s this session)"),
-        ("weights b", f"{vec(s.initial)} -> {vec(np.round(s.final, 5))}"),
+        (f"weights b, {s.shown}" if s.shown else "weights b", f"{vec(s.initial)} -> {vec(np.round(s.final, 5))}"),
     ]
     if s.mean_R_first is not None:
         rows.append((f"mean R, first {s.first_n:,} episodes", f"{s.mean_R_first:.3f}"))
@@ -224,12 +224,19 @@ def bench_table(loop: Mapping[str, Any], full: Mapping[str, Any] | None, cores: 
         t.add_row("learn + log: episodes/s", f"{full['episodes_per_s']:,.0f}", "")
         t.add_row("learn + log: projected 10^6 episodes", f"{full['projected_s_1e6']:.1f} s", "≤ 60 s")
         t.add_row("log: bytes per episode", f"{full['bytes_per_episode']:.0f}", "")
-    t.caption = f"load average at start: {loop['load_avg']}; {cores} cores"
+    load = "unknown" if loop["load_avg"] is None else f"{loop['load_avg']:.2f}"
+    t.caption = f"load average at start: {load}; {cores} cores"
     return t
 
 
-def team_table(title: str, doc: Mapping[str, Any], before: Rows = (), after: Rows = ()) -> Table:
-    """A team episode's outcome (``plan`` on a world with ``robots:``): per robot, then the team."""
+def team_R(combine: str) -> str:
+    """What a team's ``R`` is under the experiment's ``reward.team`` (``mean`` or ``worst``)."""
+    return "team R (the mean of the robots' R)" if combine == "mean" else "team R (the worst robot's R)"
+
+
+def team_table(title: str, doc: Mapping[str, Any], combine: str, before: Rows = (), after: Rows = ()) -> Table:
+    """A team episode's outcome (``plan`` on a world with ``robots:``): per robot, then the team;
+    ``combine``: the experiment's ``reward.team``."""
     rows = list(before)
     for r in doc["robots"]:
         arrived = f"arrives at t = {r['arrival_time']}" if r["arrived"] else f"no arrival ({r['steps']} steps)"
@@ -248,7 +255,7 @@ def team_table(title: str, doc: Mapping[str, Any], before: Rows = (), after: Row
         ("robot-robot collisions", pairs),
         ("min inter-robot distance", fmt(doc["min_inter_robot_distance"])),
         (
-            "team R (mean or worst of the robots')",
+            team_R(combine),
             f"{doc['R']:.3f}  (R_time {doc['R_time']:.3f}, R_dist {doc['R_dist']:.3f})",
         ),
         *after,

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from pathplan_cli.cli import render
-from pathplan_cli.cli.console import emit_json, out
+from pathplan_cli.cli.console import emit_json, flat_columns, out
 from pathplan_cli.config import Experiment, World
 from pathplan_cli.errors import PathplanError
 
@@ -75,7 +75,11 @@ def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bo
     terms = ", ".join(team.term_names)
     out.print(
         render.team_table(
-            f"plan: {w.name} ({team.size} robots) - {mode}", doc, [(f"weights b ({terms})", vec(b))], after
+            f"plan: {w.name} ({team.size} robots) - {mode}",
+            doc,
+            e.reward.team,
+            [(f"weights b ({terms})", vec(b))],
+            after,
         )
     )
 
@@ -104,7 +108,7 @@ def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as
         doc[name] = {"weights": b.tolist(), "deterministic": det,
                      "stochastic": team_stats(team_episodes(team, e, b, episodes, seed, runner))}  # fmt: skip
     if as_json:
-        emit_json(doc)
+        emit_json(flat_columns(doc, columns))
         return
     from rich.table import Table
 
@@ -118,7 +122,8 @@ def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as
     keys = ["success_rate", "robot_robot_collision_rate", "robot_obstacle_collision_rate", "all_arrived_rate",
             "makespan", "sum_of_arrival_times", "min_inter_robot_distance", "max_inter_robot_distance", "R"]  # fmt: skip
     for k in keys:
-        t.add_row(k.replace("_", " "), *(render.fmt(doc[n]["stochastic"][k], 3) for n in columns))
+        label = render.team_R(e.reward.team) if k == "R" else k.replace("_", " ")
+        t.add_row(label, *(render.fmt(doc[n]["stochastic"][k], 3) for n in columns))
     for k in ("arrived", "makespan", "robot_robot_collisions", "robot_obstacle_collisions", "min_inter_robot_distance"):
         t.add_row(
             f"deterministic: {k.replace('_', ' ')}",

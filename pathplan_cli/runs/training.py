@@ -78,6 +78,8 @@ class RunSummary:
     mean_R_last: float
     collision_episodes: int
     warnings: list[str] = field(default_factory=list)
+    shown: str = ""
+    """Which row of a weight field ``initial`` and ``final`` are (:func:`reported_row`); "" for global weights."""
     first_n: int = 0
     resumed_from: int = 0
     session_seconds: float = 0.0
@@ -132,15 +134,25 @@ def health(
     return found
 
 
+def reported_row(world: World, exp: Experiment) -> tuple[int | None, str]:
+    """Which row of a weight field the summaries show (the per-episode record's), and its name:
+    ``(None, "")`` for global weights, a step field's start cell, per-robot weights' robot 0."""
+    wf = exp.objective.weight_field
+    if wf is None:
+        return None, ""
+    if wf.kind == "robot":
+        return 0, f"robot {world.team[0].name}'s row"
+    scene = Scene.build(world, exp)
+    c = scene.cell(scene.start)
+    ix, iy = divmod(c, wf.cells[1])
+    return c, f"start cell ({ix}, {iy}) of {wf.cells[0]} x {wf.cells[1]}"
+
+
 def reported(state: LearnerState, world: World, exp: Experiment) -> list[float]:
-    """The weights a summary shows: ``b``, or a weight field's start cell's (the per-episode record's),
-    or per-robot weights' robot 0's."""
+    """The weights a summary shows: ``b``, or the row :func:`reported_row` names."""
     if state.b.ndim == 1:
         return state.b.tolist()
-    if exp.objective.weight_field.kind == "robot":
-        return state.b[0].tolist()  # robot 0's, as the per-episode record
-    scene = Scene.build(world, exp)
-    return state.b[scene.cell(scene.start)].tolist()
+    return state.b[reported_row(world, exp)[0]].tolist()
 
 
 def _disk_error(err: PathplanError, run_dir: Path, files: list[Path]) -> PathplanError:
@@ -269,6 +281,7 @@ def train(
         float("nan"),
         totals["collision_episodes"],
         resumed_from=state.episode,
+        shown=reported_row(world, exp)[1],
     )
     if state.episode == total and resuming:  # finished already: nothing to add to its log
         return done
@@ -368,6 +381,7 @@ def train(
         mean_R_last=window.mean(),
         collision_episodes=totals["collision_episodes"] + collisions,
         warnings=[m for _, m in warned],
+        shown=done.shown,
         first_n=len(first),
         resumed_from=start_episode,
         session_seconds=wall,
