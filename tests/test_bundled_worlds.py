@@ -8,6 +8,7 @@ bundled experiment, which is what ``pathplan plan WORLD --deterministic`` shows.
 """
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -138,3 +139,10 @@ def test_fig1_cuts_the_box_corner_at_time_15():
     for p in (a, b):
         assert not (box.min[0] <= p[0] <= box.max[0] and box.min[1] <= p[1] <= box.max[1])
     assert ep.arrived and ep.arrival_time == 21
+
+
+def test_team_swap_corridor_is_as_wide_as_its_description_says():
+    world = config.load_world(REPO / "worlds" / "teams" / "team_swap.yaml")
+    below, above = world.obstacles
+    width = float(re.search(r"corridor (\d+) wide", world.description).group(1))
+    assert above.min[1] - below.max[1] == width  # the free band between the two walls

@@ -13,7 +13,7 @@
 #   2 drive b3 below 0 and die against the walls (docs/multi-robot.md). The
 #   deterministic path at seed 0's learned b deadlocks in the middle, touching.
 name: team_swap
-description: Two robots swap ends through a corridor 8 wide.
+description: Two robots swap ends through a corridor 10 wide.
 arena: {width: 80, height: 30}
 candidates: {v_max: 3, step: 1}
 max_steps: 60
