@@ -126,3 +126,86 @@ def test_episode_gif_has_a_frame_per_step(tmp_path):
         assert im.format == "GIF" and im.n_frames == b.steps[k] + 1
     with pytest.raises(PathplanError, match="not in the log"):
         episode_gif(log, 999, tmp_path / "no.gif")
+
+
+# ------------------------------------------------------------------ legibility at the size a user sees
+@pytest.fixture
+def saved(monkeypatch):
+    """The figures a plot function would save, kept open for inspection instead."""
+    from pathplan_cli.analysis import plots
+
+    figs = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: figs.append(fig) or path)
+    yield figs
+    import matplotlib.pyplot as plt
+
+    for fig in figs:
+        plt.close(fig)
+
+
+def _boxes(fig, texts):
+    renderer = fig.canvas.get_renderer()
+    return [t.get_window_extent(renderer) for t in texts]
+
+
+def test_fig5_step_labels_do_not_overlap(saved):
+    """fig1 at b = (1, 1, 1): the collision label t=15 sat on 14, and 20 on 21 at the goal."""
+    from pathplan_cli import config
+
+    world, exp = config.load_world("fig1"), config.load_experiment("paper")
+    ep = rollout(Scene.build(world, exp), np.ones(3), 5.0, exp.reward, None)
+    assert list(ep.collision_steps) == [15] and ep.arrival_time == 21
+    plot_episode(world, ep, "unused.png")
+    (fig,) = saved
+    texts = [t for t in fig.axes[0].texts if t.get_text()]
+    labels = [t.get_text() for t in texts]
+    assert {"0", "21", "t=15"} <= set(labels) and "15" not in labels
+    boxes = _boxes(fig, texts)
+    for i, a in enumerate(boxes):
+        for j in range(i):
+            assert not a.overlaps(boxes[j]), (labels[i], labels[j])
+
+
+def _fake_sweep(worlds, keys):
+    from types import SimpleNamespace
+
+    recs, rows, curves = [], [], []
+    for i, w in enumerate(worlds):
+        for seed in (0, 1):
+            recs.append(SimpleNamespace(world=w, params={"learning.seed": seed, "policy.temperature": 2.5 * (i % 3)}))
+            rows.append({"R_last": 5.0 + i + 0.1 * seed, "R_before": 4.0})
+            curves.append(np.linspace(4, 5 + i, 10))
+    return recs, rows, curves
+
+
+def test_sweep_figures_name_their_colours_and_read_at_their_size(saved, tmp_path):
+    from pathplan_cli.analysis.sweep_report import figures
+
+    worlds, keys = ["fig1", "narrow_passage", "box_and_door"], ["learning.seed", "policy.temperature"]
+    figures(tmp_path, keys, *_fake_sweep(worlds, keys), window=100)
+    curves, final = saved[0], saved[1]
+    for ax in curves.axes:
+        if ax.get_visible():
+            assert min(t.get_fontsize() for t in ax.get_legend().get_texts()) >= 8
+    (legend,) = final.legends  # "a colour per world": which colour is which world
+    assert [t.get_text() for t in legend.get_texts()] == worlds
+    for ax in final.axes:
+        ticks = ax.get_xticklabels()
+        assert ticks and all(t.get_fontsize() >= 9 and t.get_rotation() == 0 for t in ticks)
+
+
+def test_fig8_says_how_often_the_field_is_sampled(saved, tmp_path):
+    from runs_helpers import SMALL, invoke
+
+    from pathplan_cli.analysis.plots import plot_field_cells
+    from pathplan_cli.runlog.field import read_fields
+
+    (tmp_path / "w.yaml").write_text(SMALL)
+    res = invoke("learn", tmp_path / "w.yaml", "-n", 2000, "--weight-field", "2,2", "--out", tmp_path / "r", "-q",
+                 "--no-plots")  # fmt: skip
+    assert res.exit_code == 0, res.output
+    plot_field_cells(read_log(tmp_path / "r"), read_fields(tmp_path / "r"), "unused.png")
+    (fig,) = saved
+    assert "sampled every 10,000 episodes" in fig._suptitle.get_text()
+    for ax in fig.axes:
+        assert all(line.get_marker() == "o" for line in ax.get_lines())  # each sample drawn, not only the lines

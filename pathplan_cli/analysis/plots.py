@@ -31,7 +31,7 @@ from pathplan_cli.analysis.stats import window_means  # noqa: E402
 from pathplan_cli.config import World  # noqa: E402
 from pathplan_cli.errors import PathplanError  # noqa: E402
 from pathplan_cli.runlog import LogData, read_log  # noqa: E402
-from pathplan_cli.runlog.field import FieldHistory  # noqa: E402
+from pathplan_cli.runlog.field import FIELD_EVERY, FieldHistory  # noqa: E402
 
 FIGSIZE = (8.0, 5.0)
 """Figure size [inches]; at DPI this gives 800 x 500 pixel PNGs."""
@@ -58,30 +58,65 @@ def effective_window(n: int, window: int) -> int:
     return max(1, min(int(window), n // 10))
 
 
-def _draw_path(ax, positions: np.ndarray, collision_steps: Sequence[int], label_every: int | None = None) -> None:
-    """The path ``r_0..r_N`` with time labels; a collision at time ``t`` (segment
-    ``r_{t-1} -> r_t``) is drawn red and marked with an x at ``r_t``."""
+def _draw_path(ax, positions: np.ndarray, collision_steps: Sequence[int]) -> None:
+    """The path ``r_0..r_N``; a collision at time ``t`` (segment ``r_{t-1} -> r_t``) is drawn red
+    and marked with an x at ``r_t``. Time labels: :func:`_label_steps`, once the layout is final."""
     p = np.asarray(positions, dtype=float).reshape(-1, 2)
     n = len(p) - 1
     ax.plot(p[:, 0], p[:, 1], "-", color="tab:blue", lw=1.5, zorder=3, label="path")
     ax.plot(p[:, 0], p[:, 1], ".", color="tab:blue", ms=5, zorder=4)
-    if label_every is None:
-        label_every = max(1, int(np.ceil(n / 25)))
-    # one label per run of equal positions ("0-120" for a robot that never moved)
+    cs = [t for t in collision_steps if 1 <= t <= n]
+    for j, t in enumerate(cs):
+        ax.plot(p[t - 1 : t + 1, 0], p[t - 1 : t + 1, 1], "-", color="red", lw=2.5, zorder=4)
+        ax.plot([p[t, 0]], [p[t, 1]], "x", color="red", ms=10, mew=2.5, zorder=7, label="collision" if j == 0 else None)
+
+
+LABEL_GAP = 6.0
+"""Points between a time label and the path, to the left of the direction of travel."""
+
+
+def _label_steps(ax, positions: np.ndarray, collision_steps: Sequence[int]) -> int:
+    """Time labels on the path, none overlapping another: first the collisions (red ``t=15``), the start
+    and the end, then every other step in order, each left out where it would overlap one already drawn.
+    One label per run of equal positions (``0-120`` for a robot that never moved). Returns the labels drawn."""
+    p = np.asarray(positions, dtype=float).reshape(-1, 2)
+    n = len(p) - 1
+    runs = []  # (t, u): the robot stands at p[t] from step t to step u
     t = 0
     while t <= n:
         u = t
         while u < n and np.array_equal(p[u + 1], p[t]):
             u += 1
-        if t % label_every == 0 or u > t or t == n:
-            text = str(t) if u == t else f"{t}-{u}"
-            ax.annotate(text, p[t], textcoords="offset points", xytext=(3, 3), fontsize=7, color="0.2", zorder=6)
+        runs.append((t, u))
         t = u + 1
-    cs = [t for t in collision_steps if 1 <= t <= n]
-    for j, t in enumerate(cs):
-        ax.plot(p[t - 1 : t + 1, 0], p[t - 1 : t + 1, 1], "-", color="red", lw=2.5, zorder=4)
-        ax.plot([p[t, 0]], [p[t, 1]], "x", color="red", ms=10, mew=2.5, zorder=7, label="collision" if j == 0 else None)
-        ax.annotate(f"t={t}", p[t], textcoords="offset points", xytext=(5, -11), fontsize=8, color="red", zorder=7)
+    hits = {t for t in collision_steps if 1 <= t <= n}
+    first = [r for r in runs if hits & set(range(r[0], r[1] + 1))] + [runs[0], runs[-1]]
+    renderer = ax.figure.canvas.get_renderer()
+    xy = ax.transData.transform(p)
+    placed: list = []
+    for t, u in dict.fromkeys(first + runs):  # in priority order, each once
+        hit = min(hits & set(range(t, u + 1)), default=None)
+        text = f"t={hit}" if hit is not None else str(t) if u == t else f"{t}-{u}"
+        d = xy[min(u + 1, n)] - xy[max(t - 1, 0)]
+        side = np.array([-d[1], d[0]]) / np.hypot(*d) if np.any(d) else np.array([0.7, 0.7])
+        dx, dy = LABEL_GAP * side
+        ann = ax.annotate(
+            text,
+            p[t],
+            textcoords="offset points",
+            xytext=(dx, dy),
+            ha="left" if dx > 0.3 * LABEL_GAP else "right" if dx < -0.3 * LABEL_GAP else "center",
+            va="bottom" if dy > 0.3 * LABEL_GAP else "top" if dy < -0.3 * LABEL_GAP else "center",
+            fontsize=8 if hit is not None else 7,
+            color="red" if hit is not None else "0.2",
+            zorder=7 if hit is not None else 6,
+        )
+        box = ann.get_window_extent(renderer).expanded(1.15, 1.2)
+        if any(box.overlaps(b) for b in placed):
+            ann.remove()
+            continue
+        placed.append(box)
+    return len(placed)
 
 
 def _episode_title(
@@ -105,6 +140,7 @@ def plot_episode(world: World, episode, path_png: str | Path, title: str = "") -
     )
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
+    _label_steps(ax, episode.positions, episode.collision_steps)  # where the layout has put the axes
     return _save(fig, Path(path_png))
 
 
@@ -322,17 +358,19 @@ def plot_field_cells(log: LogData, hist: FieldHistory, path_png: str | Path, n: 
     b0 = np.asarray(log.experiment.objective.weights, dtype=float)
     x = np.r_[0, hist.episodes]
     fig, axes = plt.subplots(1, 3, figsize=(15.0, 4.5), sharex=True)
+    marker = "o" if len(x) <= 60 else None  # the samples themselves, where they are few enough to see
     for k, ax in enumerate(axes):
         for c in cells:
             ix, iy = divmod(c, ny)
-            ax.plot(x, np.r_[b0[k], hist.b[:, c, k]], "-", lw=1.2, label=f"cell ({ix}, {iy})")
+            ax.plot(x, np.r_[b0[k], hist.b[:, c, k]], "-", lw=1.2, marker=marker, ms=3.5, label=f"cell ({ix}, {iy})")
         ax.set_title(TERM_LABELS[k], fontsize=10)
         ax.set_xlabel("episode")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("weight")
     axes[0].legend(loc="best", fontsize=8)
     fig.suptitle(
-        f"{log.world.name}: weights of the {len(cells)} cells the learned path visits most ({nx} x {ny} field)",
+        f"{log.world.name}: weights of the {len(cells)} cells the learned path visits most ({nx} x {ny} field)\n"
+        f"sampled every {FIELD_EVERY:,} episodes and at the end of each session (dots); lines join the samples",
         fontsize=11,
     )
     fig.tight_layout()

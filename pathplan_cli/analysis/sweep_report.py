@@ -152,12 +152,13 @@ def write(out: Path, keys: list[str], recs: list[RunRecord], window: int, plots:
 
 
 # ---------------------------------------------------------------------- figures
-def _grid(n: int):
+def _grid(n: int, width: float = 4.0, height: float = 3.0, min_width: float = 0.0, layout: str | None = None):
     import matplotlib.pyplot as plt
 
     cols = min(n, 4)
     rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False, sharey=True)
+    size = (max(width * cols, min_width), height * rows)
+    fig, axes = plt.subplots(rows, cols, figsize=size, squeeze=False, sharey=True, layout=layout)
     for ax in axes.flat[n:]:
         ax.set_visible(False)
     return fig, list(axes.flat)
@@ -184,31 +185,16 @@ def figures(out: Path, keys, recs, rows, curves, window: int) -> list[Path]:
             (line,) = ax.plot(x, a.mean(axis=0), lw=1.2, label=f"{setting} ({len(cs)} seeds)")
             if len(cs) > 1:
                 ax.fill_between(x, a.min(axis=0), a.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
-        ax.set_title(world, fontsize=9)
+        ax.set_title(world, fontsize=10)
         ax.set_xlabel("episode")
-        ax.legend(fontsize=6)
+        ax.legend(fontsize=8)
     axes[0].set_ylabel(f"mean R per {window:,} episodes")
     more = f" (first {MAX_PANELS} of {len(worlds)} worlds)" if len(worlds) > MAX_PANELS else ""
     fig.suptitle("Learning curves, band: min-max over seeds" + more)
     fig.tight_layout()
     files = [_save(fig, out / "fig_curves.png")]
 
-    fig, axes = _grid(len(keys))
-    for ax, key in zip(axes, keys):
-        labels = list(dict.fromkeys(_cell(r.params[key]) for r in recs))
-        for j, lab in enumerate(labels):
-            at = [(r.world, row.get("R_last")) for r, row in zip(recs, rows) if _cell(r.params[key]) == lab]
-            at = [(w, y) for w, y in at if y is not None]
-            colors = [f"C{worlds.index(w) % 10}" for w, _ in at]  # one colour per world
-            ax.scatter(np.full(len(at), j), [y for _, y in at], s=12, alpha=0.6, c=colors)
-            if at:
-                ax.scatter([j], [np.mean([y for _, y in at])], marker="_", s=400, color="black")
-        ax.set_xticks(range(len(labels)), labels, fontsize=7, rotation=30)
-        ax.set_xlabel(key)
-    axes[0].set_ylabel(f"mean R, last {window:,} episodes")
-    fig.suptitle("Final R against each swept key (dots: runs, a colour per world; bar: mean)")
-    fig.tight_layout()
-    files.append(_save(fig, out / "fig_final_R.png"))
+    files.append(_save(_final_R(keys, recs, rows, worlds, window), out / "fig_final_R.png"))
 
     import matplotlib.pyplot as plt
 
@@ -227,3 +213,32 @@ def figures(out: Path, keys, recs, rows, curves, window: int) -> list[Path]:
     fig.tight_layout()
     files.append(_save(fig, out / "fig_worlds.png"))
     return files
+
+
+def _final_R(keys, recs, rows, worlds: list[str], window: int):
+    """Final R of every run against each swept key: a dot per run, coloured by world (a legend names
+    them, up to 10 worlds; more are drawn in one colour), a bar at the mean."""
+    coloured = len(worlds) <= 10
+    fig, axes = _grid(len(keys), width=4.5, height=3.6, min_width=8.0, layout="constrained")
+    for ax, key in zip(axes, keys):
+        labels = list(dict.fromkeys(_cell(r.params[key]) for r in recs))
+        for j, lab in enumerate(labels):
+            at = [(r.world, row.get("R_last")) for r, row in zip(recs, rows) if _cell(r.params[key]) == lab]
+            at = [(w, y) for w, y in at if y is not None]
+            colors = [f"C{worlds.index(w)}" if coloured else "0.35" for w, _ in at]
+            ax.scatter(np.full(len(at), j), [y for _, y in at], s=18, alpha=0.7, c=colors)
+            if at:
+                ax.scatter([j], [np.mean([y for _, y in at])], marker="_", s=400, color="black")
+        long = len(labels) > 6 or max(map(len, labels), default=0) > 6
+        ax.set_xticks(range(len(labels)), labels, fontsize=9, rotation=30 if long else 0, ha="right" if long else "center")
+        ax.set_xlim(-0.5, len(labels) - 0.5)
+        ax.set_xlabel(key, fontsize=10)
+    axes[0].set_ylabel(f"mean R, last {window:,} episodes")
+    if coloured:
+        handles = [axes[0].scatter([], [], s=18, color=f"C{i}", label=w) for i, w in enumerate(worlds)]
+        fig.legend(handles=handles, loc="outside right center", fontsize=9, title="world", title_fontsize=9)
+        dots = "dots: runs, coloured by world"
+    else:
+        dots = f"dots: runs of all {len(worlds)} worlds"
+    fig.suptitle(f"Final R against each swept key\n({dots}; bar: mean over the runs)", fontsize=11)
+    return fig
