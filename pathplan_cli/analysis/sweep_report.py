@@ -230,7 +230,9 @@ def _final_R(keys, recs, rows, worlds: list[str], window: int):
             if at:
                 ax.scatter([j], [np.mean([y for _, y in at])], marker="_", s=400, color="black")
         long = len(labels) > 6 or max(map(len, labels), default=0) > 6
-        ax.set_xticks(range(len(labels)), labels, fontsize=9, rotation=30 if long else 0, ha="right" if long else "center")
+        ax.set_xticks(
+            range(len(labels)), labels, fontsize=9, rotation=30 if long else 0, ha="right" if long else "center"
+        )
         ax.set_xlim(-0.5, len(labels) - 0.5)
         ax.set_xlabel(key, fontsize=10)
     axes[0].set_ylabel(f"mean R, last {window:,} episodes")
