@@ -297,3 +297,5 @@ def test_a_field_run_says_which_cell_its_b_is_everywhere(tmp_path):
     res = invoke("evaluate", "--from", out, "-n", 20)
     assert res.exit_code == 0, res.output
     assert "learned: weights b of the start cell (0, 2) of 4 x 4" in res.output
+    res = CliRunner().invoke(app, ["replay", str(out)], env={"COLUMNS": "200"})  # the row unwrapped
+    assert res.exit_code == 0 and "b initial -> final, start cell (0, 2)" in res.output, res.output

@@ -141,7 +141,10 @@ def replay(
         after.append(("gif", f"{gif} (episode {k})"))
     if export_csv is not None:
         after.append(("csv", str(export_csv)))
-    out.print(render.replay_table(f"replay: {run_dir}", summ, rp.sparkline(summ["curve"], 0.0, 10.0), after))
+    from pathplan_cli.runs.training import reported_row
+
+    shown = reported_row(log.world, log.experiment)[1]  # a weight field: which cell the log's b is
+    out.print(render.replay_table(f"replay: {run_dir}", summ, rp.sparkline(summ["curve"], 0.0, 10.0), after, shown))
     if ep is not None:
         b = f"{render.vec(np.round(ep['b_before'], 5))} -> {render.vec(np.round(ep['b_after'], 5))}"
         path = " ".join(render.pt(p) for p in ep["trajectory"])

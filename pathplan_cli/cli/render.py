@@ -182,8 +182,9 @@ def evaluate_table(result: Mapping[str, Any], columns: Sequence[str]) -> Table:
     return t
 
 
-def replay_table(title: str, summ: Mapping[str, Any], sparkline: str, after: Rows = ()) -> Table:
-    """A run's log at a glance, from ``analysis.replay.summary``; ``sparkline``: its curve drawn."""
+def replay_table(title: str, summ: Mapping[str, Any], sparkline: str, after: Rows = (), shown: str = "") -> Table:
+    """A run's log at a glance, from ``analysis.replay.summary``; ``sparkline``: its curve drawn;
+    ``shown``: which row of a weight field the log's ``b`` is (``runs.training.reported_row``)."""
     n = summ["episodes"]
     rows = [
         ("world / experiment", f"{summ['world']} / {summ['experiment']}"),
@@ -197,7 +198,10 @@ def replay_table(title: str, summ: Mapping[str, Any], sparkline: str, after: Row
         rows += [
             (f"mean R, first / last {w:,}", f"{summ['first_window_R']:.3f} / {summ['last_window_R']:.3f}"),
             (f"R per {summ['curve_window']:,} episodes", sparkline + "  (0..10)"),
-            ("b initial -> final", f"{vec(summ['b_initial'])} -> {vec(np.round(summ['b_final'], 5))}"),
+            (
+                f"b initial -> final, {shown}" if shown else "b initial -> final",
+                f"{vec(summ['b_initial'])} -> {vec(np.round(summ['b_final'], 5))}",
+            ),
             (
                 f"last {w:,}: arrival / collision rate",
                 f"{summ['last_window_arrival_rate']:.3f} / {summ['last_window_collision_rate']:.3f}",
