@@ -260,6 +260,20 @@ def test_the_rate_reaches_its_bound_when_chunks_come_faster(monkeypatch):
         assert len(times) >= 0.5 * live.RATE_HZ * seconds, (topic, len(times))  # and not far slower
 
 
+def test_a_weight_field_run_publishes_the_start_cells_b(monkeypatch):
+    """A field's b is (cells, 3): progress carries the row the log records, not a crash."""
+    server = live.LiveServer(config.load_world("worlds/fig1.yaml"), port=0)
+    sent = []
+    monkeypatch.setattr(server, "ch_progress", SimpleNamespace(log=lambda msg, log_time: sent.append(msg)))
+    try:
+        batch = _big_batch(10, 5)
+        batch.b_after[:10] = [1.5, 0.5, 2.5]
+        server.publish(batch, SimpleNamespace(episode=10, b=np.ones((4, 3))), 1000, 1.0)
+    finally:
+        server.stop()
+    assert [m["b"] for m in sent] == [[1.5, 0.5, 2.5]]
+
+
 def test_the_log_is_written_as_without_live(watched):
     from pathplan_cli.runlog import read_log
 

@@ -52,7 +52,11 @@ PROGRESS_SCHEMA = {
         "total": {"type": "integer", "description": "episodes of the run"},
         "mean_R": {"type": "number", "description": "mean R over the last `window` episodes"},
         "window": {"type": "integer"},
-        "b": {"type": "array", "items": {"type": "number"}, "description": "b1, b2, b3"},
+        "b": {
+            "type": "array",
+            "items": {"type": "number"},
+            "description": "b1, b2, b3 (a weight field: the start cell's, as the log records)",
+        },
         "episodes_per_second": {"type": "number"},
     },
 }
@@ -158,7 +162,8 @@ class LiveServer:
             "total": int(total),
             "mean_R": _finite(mean_R),
             "window": self.window,
-            "b": [float(x) for x in state.b],
+            # a weight field's (or per-robot) b: the row the log records, the start cell's (robot 0's)
+            "b": [float(x) for x in (state.b if np.ndim(state.b) == 1 else batch.b_after[i])],
             "episodes_per_second": (state.episode - self.episode0) / elapsed,
         }
         self.ch_progress.log(progress, log_time=t)
