@@ -141,6 +141,33 @@ def test_kernel_matches_reference_with_a_field_and_unvisited_cells_never_change(
 
 
 # ------------------------------------------------------------------ files: weights.json, /field, resume
+def test_kernel_matches_reference_where_the_robot_stands_beyond_the_far_edges():
+    """b3 = 0: nothing keeps the robot in the arena; near the goal at the top right it stands at x >= W and
+    y >= H, which the field's clamp must put in the last column and row, as the reference does."""
+    from test_kernels import assert_agree, experiment, small
+
+    world = small(start=[40, 30], goal=[58, 48], goal_radius=1.5, max_steps=30, obstacles=[])
+    e = config.with_overrides(experiment(weights=(1.0, 1.0, 0.0), temperature=20.0, epsilon=1e-3),
+                              weight_field={"cells": [3, 2]})  # fmt: skip
+    scene = Scene.build(world, e)
+    n = 24
+    b0 = LearnerState.start(e).b + np.linspace(0.0, 0.5, 18).reshape(6, 3) * [1, 1, 0]  # each cell its b1, b2
+    runs = []
+    for runner in (reference_chunk, make_runner(scene, e)):
+        st = LearnerState.start(e)
+        st.b = b0.copy()
+        st.rng = np.random.default_rng(5)
+        buf = EpisodeBatch.empty(n, scene.max_steps)
+        runner(scene, e, st, st.rng.random((n, scene.max_steps)), buf)
+        runs.append((st, buf))
+    assert_agree(*runs)  # trajectories exactly, weights to rounding
+    ref = runs[0][1]
+    stood = np.concatenate([ref.positions[i, : ref.steps[i]] for i in range(n)])
+    assert (stood[:, 0] >= world.arena.width).any() and (stood[:, 1] >= world.arena.height).any()
+    assert (ref.R[:n] > 0).any()  # and learning moved the weights
+    assert not np.array_equal(runs[0][0].b, b0)
+
+
 def test_field_run_files_resume_bit_for_bit_and_plots(tmp_path):
     whole, part = tmp_path / "whole", tmp_path / "part"
     common = ("--seed", 1, "--weight-field", "3,2", "--quiet", "--path-every", 0)
@@ -249,3 +276,26 @@ def test_field_scene_has_one_cell_each_coloured_by_b3():
     assert len(cubes) == 6 and cubes[5].color.r > cubes[0].color.r and cubes[5].pose.position.z < 0
     m = FieldMessage.FromString(encode(7, b, (3, 2), 250.0, 250.0))
     assert (m.episode, m.nx, m.ny) == (7, 3, 2) and list(m.b3) == b[:, 2].tolist()
+
+
+def test_a_field_run_says_which_cell_its_b_is_everywhere(tmp_path):
+    """The bar, the summary and evaluate --from show one cell's b, the start's, and say so."""
+    from runs_helpers import SMALL
+
+    world = tmp_path / "small.yaml"
+    world.write_text(SMALL)  # start (8, 20) in a 60 x 40 arena: cell (0, 2) of 4 x 4
+    out = tmp_path / "r"
+    res = invoke("learn", world, "-n", 3000, "--weight-field", "4,4", "--out", out, "--no-plots")
+    assert res.exit_code == 0, res.output
+    doc = json.loads((out / "weights.json").read_text())
+    start = doc["field"]["final"][0][2]
+    assert doc["final"] == start
+    assert "b* below: the weights of start cell (0, 2) of 4 x 4" in res.output
+    bar = next(ln for ln in res.output.splitlines() if ln.startswith("learn "))
+    assert bar.endswith(" ".join(f"{x:9.3f}" for x in start)), bar
+    assert "weights b, start cell (0, 2) of 4 x 4" in res.output
+    res = invoke("evaluate", "--from", out, "-n", 20)
+    assert res.exit_code == 0, res.output
+    assert "learned: weights b of the start cell (0, 2) of 4 x 4" in res.output
+    res = CliRunner().invoke(app, ["replay", str(out)], env={"COLUMNS": "200"})  # the row unwrapped
+    assert res.exit_code == 0 and "b initial -> final, start cell (0, 2)" in res.output, res.output
