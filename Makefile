@@ -1,8 +1,11 @@
 # pathplan: every target builds its own virtual environment in .venv if needed.
+# Two install stamps: the package alone (demo, bench, reproduce), and the package with
+# the development tools and Ray (install, test, lint).
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+DEV    := $(VENV)/.installed-dev
 SEEDS  ?= 0 1 2
 
 .PHONY: install demo test lint bench reproduce clean
@@ -10,20 +13,26 @@ SEEDS  ?= 0 1 2
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,ray]'
+	$(BIN)/python -m pip install --quiet -e .
 	touch $(STAMP)
 
-install: $(STAMP)
+$(DEV): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[dev,ray]'
+	touch $(DEV)
 
-## The main job: the paper's experiment (10^6 episodes) on the default world, with figures.
+install: $(DEV)
+
+## The main job: the paper's experiment (10^6 episodes) on the default world, with figures,
+## each time into a new runs/demo-<time>/ (the plan figure as plan.png in it).
 demo: $(STAMP)
-	$(BIN)/pathplan plan worlds/fig1.yaml --deterministic --plot runs/demo-plan.png
-	$(BIN)/pathplan learn worlds/fig1.yaml --out runs/demo-$$(date +%Y%m%d-%H%M%S)
+	d=runs/demo-$$(date +%Y%m%d-%H%M%S) && \
+	$(BIN)/pathplan plan worlds/fig1.yaml --deterministic --plot $$d/plan.png && \
+	$(BIN)/pathplan learn worlds/fig1.yaml --out $$d
 
-test: $(STAMP)
+test: $(DEV)
 	$(BIN)/python -m pytest
 
-lint: $(STAMP)
+lint: $(DEV)
 	$(BIN)/ruff check pathplan_cli tests benchmarks scripts
 	$(BIN)/ruff format --check pathplan_cli tests benchmarks scripts
 	$(BIN)/lint-imports --no-cache
