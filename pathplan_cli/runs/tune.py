@@ -37,6 +37,7 @@ from pathplan_cli.config.limits import MAX_EPISODES
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn import scoring, tuners
 from pathplan_cli.learn.budget import Budget
+from pathplan_cli.runs.outputs import run_files
 from pathplan_cli.runs.rundir import write_atomic
 
 METHODS = ("reinforce", "random", "cma", "tpe", "fixed")
@@ -127,12 +128,18 @@ def _sha(text: str) -> str:
 
 
 def check_out(out: Path) -> None:
-    """``--out`` must be new or hold no tune: nothing is ever overwritten."""
+    """``--out`` must be new or hold no tune and no file of a run: nothing is ever overwritten."""
     if out.exists() and not out.is_dir():
         raise PathplanError(f"--out {out}: exists and is not a directory")
     found = [f for f in TUNE_FILES if (out / f).exists()]
     if found:
         raise PathplanError(f"--out {out}: already holds a tune ({', '.join(found)}); choose a new directory")
+    run = run_files(out)
+    if run:
+        raise PathplanError(
+            f"--out {out}: holds files of a run ({', '.join(run[:3])}{', ...' if len(run) > 3 else ''}), "
+            "which are never an output; choose a new directory"
+        )
 
 
 def write_inputs(out: Path, worlds: list[World], experiment: Experiment, spec: Spec, n: int) -> None:
