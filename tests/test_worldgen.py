@@ -171,5 +171,6 @@ def test_figure_of_a_batch(batch, tmp_path):
     res = invoke("worlds", "figure", batch, "--out", png, "--count", 2)
     assert res.exit_code == 0, res.output
     assert png.stat().st_size > 10_000
-    res = invoke("worlds", "figure", tmp_path / "nothing", "--out", png)
+    res = invoke("worlds", "figure", tmp_path / "nothing", "--out", tmp_path / "other.png")
     assert res.exit_code == 2 and "index.csv" in res.output
+    assert not (tmp_path / "other.png").exists()

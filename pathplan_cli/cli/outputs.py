@@ -11,7 +11,7 @@ ForceOpt = Annotated[
     bool,
     typer.Option(
         "--force",
-        help="Replace existing output files; for learn: run even if the log may not fit the disk or takes over a day.",
+        help="Replace existing output files (never a file of a run directory).",
     ),
 ]
 

@@ -12,6 +12,7 @@ from rich.table import Table
 from pathplan_cli import config
 from pathplan_cli.cli import render
 from pathplan_cli.cli.console import err, out
+from pathplan_cli.cli.outputs import ForceOpt, target
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.worldgen.suite import SUMMARY
 
@@ -77,11 +78,15 @@ def figure(
     folder: Annotated[Path, typer.Argument(help="A folder made by `pathplan worlds generate`.")],
     png: Annotated[Path, typer.Option("--out", help="PNG to write.")] = Path("world-suite.png"),
     count: Annotated[int, typer.Option("--count", help="How many worlds to draw.")] = 12,
+    force: ForceOpt = False,
 ) -> None:
     """Draw a sample of a generated suite, sorted by difficulty, with each shortest lattice path."""
     from pathplan_cli.analysis.worldsuite import plot_sample
+    from pathplan_cli.runs.outputs import write_via_tmp
 
-    out.print(f"wrote {plot_sample(folder, png, count)}")
+    png = target(png, "--out", ".png", force)
+    write_via_tmp(png, lambda tmp: plot_sample(folder, tmp, count))
+    out.print(f"wrote {png}")
 
 
 def group(wrap: Callable[[Callable], Callable]) -> typer.Typer:
