@@ -92,14 +92,18 @@ def shown_weights(scene, b) -> list[float]:
     return b.tolist() if b.ndim == 1 else b[scene.cell(scene.start)].tolist()
 
 
-def plot(run_dir: RunArg, window: WindowOpt = 10_000) -> None:
+def plot(run_dir: RunArg, window: WindowOpt = 10_000, force: ForceOpt = False) -> None:
     """The paper's Figs. 3-6 as PNGs in the run directory, drawn from the log alone."""
-    from pathplan_cli.analysis.plots import plot_run
+    from pathplan_cli.analysis.plots import figure_names, plot_run
     from pathplan_cli.runlog import read_log
+    from pathplan_cli.runs.rundir import checkpoint_episodes
 
-    log = read_log(run_dir)
+    log = read_log(run_dir, expect=checkpoint_episodes(run_dir))
     for msg in log.notes:
         warn(msg)
+    out_dir = run_dir if run_dir.is_dir() else run_dir.parent
+    for name in figure_names(log.world, log.experiment):  # all checked before the first is drawn
+        target(out_dir / name, "plot:", ".png", force)
     for f in plot_run(run_dir, window, log=log):
         out.print(str(f))
 
@@ -120,7 +124,9 @@ def replay(
 
     gif = target(gif, "--gif", ".gif", force)
     export_csv = target(export_csv, "--export-csv", ".csv", force)
-    log = read_log(run_dir)
+    from pathplan_cli.runs.rundir import checkpoint_episodes
+
+    log = read_log(run_dir, expect=checkpoint_episodes(run_dir))
     for msg in log.notes:
         warn(msg)
     summ = rp.summary(log, window, points=30)

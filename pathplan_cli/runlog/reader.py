@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from pathplan_cli.config import Experiment, World, parse
+from pathplan_cli.config.limits import MAX_EPISODES
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.runlog import decode
 from pathplan_cli.runlog.chunks import Scan, chunks, messages, why
@@ -58,6 +59,8 @@ class LogData:
     notes: list[str] = field(default_factory=list)
     wall_duration: float | None = None
     progress: list[dict] = field(default_factory=list)
+    file_configs: list[dict | None] = field(default_factory=list)
+    """Per file of ``files``: the world and experiment it names (``/config`` or its metadata), or None."""
     _file_of: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
 
     def __len__(self) -> int:
@@ -180,8 +183,11 @@ def _ranges(idx: np.ndarray) -> str:
     if len(idx) == 0:
         return "none"
     breaks = np.flatnonzero(np.diff(idx) != 1)
-    starts = np.r_[idx[0], idx[breaks + 1]]
-    ends = np.r_[idx[breaks], idx[-1]]
+    return _spans(np.r_[idx[0], idx[breaks + 1]], np.r_[idx[breaks], idx[-1]])
+
+
+def _spans(starts: np.ndarray, ends: np.ndarray) -> str:
+    """Ranges ``starts[i]..ends[i]`` (inclusive) as text, at most a few of them."""
     parts = [f"{a}..{b}" if a != b else f"{a}" for a, b in zip(starts.tolist(), ends.tolist())]
     return ", ".join(parts[:5]) + (f", ... ({len(parts)} ranges)" if len(parts) > 5 else "")
 
@@ -212,14 +218,32 @@ def _file_notes(f: Path, scan: Scan, rows: np.ndarray) -> list[str]:
 
 
 # --------------------------------------------------------------------- the run
-def read_log(run_dir: str | Path) -> LogData:
+def _missing(idx: np.ndarray, scans: list[Scan], expect: int | None) -> list[str]:
+    """The episodes absent from ``idx`` (sorted, unique) among ``0 .. end - 1``: at the start, between
+    and at the end, ``end`` being the most of the last logged, the files' own ``/progress`` counts
+    (up to MAX_EPISODES) and ``expect`` (what the run's checkpoint counts)."""
+    last = int(idx[-1]) + 1 if len(idx) else 0
+    counts = [p.get("episodes") for s in scans for p in s.progress]
+    claimed = max((c for c in counts if type(c) is int and 0 < c <= MAX_EPISODES), default=0)
+    end = max(last, claimed, expect or 0)
+    prev, nxt = np.r_[-1, idx], np.r_[idx, end]
+    gap = nxt - prev > 1
+    if not gap.any():
+        return []
+    lo, hi = prev[gap] + 1, nxt[gap] - 1
+    why = f" (the checkpoint counts {expect:,})" if expect is not None and expect > last else ""
+    return [f"{int((hi - lo + 1).sum()):,} episodes missing from the log: {_spans(lo, hi)}{why}"]
+
+
+def read_log(run_dir: str | Path, expect: int | None = None) -> LogData:
     """Read every log file of ``run_dir`` (or one ``.mcap`` file) as one log.
 
     Files are read in the order they were written; an episode logged twice (a
     resume that overlapped) keeps its later copy. A file cut short (a killed
     writer) is read up to its last complete chunk; ``notes`` says how many
     episodes were recovered and from which file. Raises PathplanError when
-    there is no log, or nothing in it can be read.
+    there is no log, or nothing in it can be read. ``expect``: the episodes the run's
+    checkpoint counts; any of them not in the log is reported missing, as a gap is.
     """
     run_dir = Path(run_dir)
     files = log_files(run_dir)
@@ -229,12 +253,14 @@ def read_log(run_dir: str | Path) -> LogData:
     parts, scans = [], []
     cfg: dict | None = None
     cfg_file: Path | None = None
+    file_configs: list[dict | None] = []
     for fid, f in enumerate(files):
         scan, rows = _scan_file(f, fid)
         scans.append(scan)
         parts.append(rows)
         notes += _file_notes(f, scan, rows)
         c = _config_of(scan)
+        file_configs.append(c)
         if c is not None:
             if cfg is None:
                 cfg, cfg_file = c, f
@@ -260,11 +286,8 @@ def read_log(run_dir: str | Path) -> LogData:
         if dup:
             notes.append(f"{dup} episodes were logged more than once (a resumed run); kept the later copy")
         rows = rows[keep]
-        idx = rows["index"]
-        if idx[-1] - idx[0] + 1 != len(idx):
-            missing = np.setdiff1d(np.arange(idx[0], idx[-1] + 1), idx)
-            notes.append(f"{len(missing)} episodes missing from the log: {_ranges(missing)}")
-    elif not any(s.error for s in scans):
+    notes += _missing(rows["index"], scans, expect)
+    if not len(rows) and not any(s.error for s in scans):
         notes.append("the log holds no episodes")
 
     wall, known = 0.0, False
@@ -284,5 +307,6 @@ def read_log(run_dir: str | Path) -> LogData:
         notes=notes,
         wall_duration=wall if known else None,
         progress=[p for s in scans for p in s.progress],
+        file_configs=file_configs,
         _file_of=rows["file"].copy(),
     )

@@ -84,6 +84,14 @@ def load_checkpoint(run_dir: Path) -> tuple[LearnerState, dict, dict]:
     return ckpt.parse(text, path)
 
 
+def checkpoint_episodes(run_dir: Path) -> int | None:
+    """The episodes ``run_dir``'s checkpoint counts, or None (no run directory, no or a damaged checkpoint)."""
+    try:
+        return load_checkpoint(Path(run_dir))[0].episode
+    except PathplanError:
+        return None
+
+
 def save_weights(run_dir: Path, state: LearnerState, totals: dict) -> None:
     """``weights.json``: initial and final weights, episodes, wall time [s] and collision
     episodes over every session so far."""
