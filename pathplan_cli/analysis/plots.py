@@ -37,6 +37,15 @@ FIGSIZE = (8.0, 5.0)
 """Figure size [inches]; at DPI this gives 800 x 500 pixel PNGs."""
 DPI = 100
 TERM_LABELS = ("b1 (E_goal)", "b2 (E_smth)", "b3 (E_clsn)")
+FIGURES = (
+    "fig3_reward.png",
+    "fig4_weights.png",
+    "fig5_path_initial.png",
+    "fig6_path_learned.png",
+    "fig7_weight_field.png",
+    "fig8_field_cells.png",
+)
+"""Every figure :func:`plot_run` may write into a run directory."""
 
 
 def _save(fig, path: Path) -> Path:
@@ -208,6 +217,15 @@ def deterministic_path(log: LogData, weights: Sequence[float]):
     scene = Scene.build(log.world, log.experiment)
     e = log.experiment
     return rollout(scene, np.asarray(weights, dtype=float), e.policy.temperature, e.reward, uniforms=None)
+
+
+def figure_names(world: World, experiment) -> tuple[str, ...]:
+    """The figures :func:`plot_run` writes for a run of ``world`` and ``experiment``: Figs. 3-6,
+    and Figs. 7-8 for a one-robot weight-field run."""
+    from pathplan_cli.core.team import is_team
+
+    field = experiment.objective.weight_field is not None and not is_team(world, experiment)
+    return FIGURES if field else FIGURES[:4]
 
 
 def plot_run(run_dir: str | Path, window: int = 10_000, log: LogData | None = None) -> list[Path]:

@@ -27,7 +27,6 @@ from pathplan_cli.cli.options import (
     WorldArg,
     load,
 )
-from pathplan_cli.cli.outputs import ForceOpt
 from pathplan_cli.errors import PathplanError
 
 
@@ -60,6 +59,15 @@ LiveOpt = Annotated[
     bool, typer.Option("--live", help="Stream the run to Foxglove over WebSocket as it learns (docs/live.md).")
 ]
 HostOpt = Annotated[str, typer.Option("--host", help="Address the --live server binds to.")]
+LearnForceOpt = Annotated[
+    bool,
+    typer.Option(
+        "--force",
+        help="With --out DIR: start over, deleting the run DIR holds (its checkpoint, inputs, log and figures; "
+        "each file deleted is named) and replacing figures found there. With or without --out: run even if the "
+        "log may not fit the disk or would take over a day.",
+    ),
+]
 PortOpt = Annotated[int, typer.Option("--port", min=0, max=65535, help="Port of the --live server (0: any free one).")]
 
 
@@ -109,7 +117,7 @@ def learn(
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Do not render the figures at the end.")] = False,
     checkpoint_every: CheckpointEveryOpt = 50_000,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
-    force: ForceOpt = False,
+    force: LearnForceOpt = False,
     live: LiveOpt = False,
     host: HostOpt = "127.0.0.1",
     port: PortOpt = 8765,
@@ -140,9 +148,12 @@ def learn(
         batch=batch,
         weight_field=weight_field,
     )
-    made = []
+    training.check_counts(e)
+    made, over = [], False
     if out_dir is not None:  # before the probe: a bad --out fails at once
-        outputs.check_new_run_dir(out_dir)
+        from pathplan_cli.analysis.plots import figure_names
+
+        over = outputs.check_new_run_dir(out_dir, force, () if no_plots else figure_names(w, e))
         made = outputs.make_run_dir(out_dir)
     disk = next(p for p in [out_dir or Path("runs"), *(out_dir or Path("runs")).absolute().parents] if p.exists())
     try:
@@ -151,7 +162,15 @@ def learn(
     except PathplanError:
         outputs.remove_made(made)  # refused: nothing left behind
         raise
-    with server as live_server:
+    with server as live_server, run_lock(out_dir) if over else contextlib.nullcontext():
+        if over:
+            from pathplan_cli.analysis.plots import FIGURES
+            from pathplan_cli.runs.rundir import checkpoint_episodes
+
+            done = checkpoint_episodes(out_dir)
+            what = "the run" if done is None else f"the run ({done:,} episodes done)"
+            gone = outputs.start_over(out_dir, FIGURES)
+            err.print(f"--force: deleted {what} in {out_dir} to start over ({', '.join(gone)})", highlight=False)
         run_dir = training.start(w, e, out_dir)
         with run_lock(run_dir):
             args = (run_dir, None, path_every, checkpoint_every, no_plots, quiet, force)

@@ -96,22 +96,54 @@ def write_via_tmp(path: Path, write: Callable[[Path], T]) -> T:
     return result
 
 
-def check_new_run_dir(directory: Path) -> None:
-    """``learn -o DIR``: DIR must be new, or an existing directory without any run file in it."""
+def check_new_run_dir(directory: Path, force: bool = False, outputs: tuple[str, ...] = ()) -> bool:
+    """``learn -o DIR``: DIR must be new, or an existing directory without any run file in it
+    and without any of ``outputs`` (the figures the run will draw), or ``force``.
+
+    -> True if DIR holds a run (or files of one) that ``force`` starts over (:func:`start_over`).
+    """
     directory = Path(directory)
     if directory.exists() and not directory.is_dir():
         raise PathplanError(f"--out {directory}: exists and is not a directory")
-    if (directory / "checkpoint.json").exists():
-        raise PathplanError(f"{directory}: already holds a run; use --resume {directory} to continue it")
     found = run_files(directory)
-    if found:
-        shown = ", ".join(found[:3]) + (", ..." if len(found) > 3 else "")
+    if found and not force:
+        if (directory / "checkpoint.json").exists():
+            raise PathplanError(
+                f"{directory}: already holds a run; use --resume {directory} to continue it, "
+                "or --force to delete it and start over"
+            )
         raise PathplanError(
-            f"--out {directory}: holds files of another run ({shown}) but no checkpoint.json; "
-            "choose a new directory or remove them"
+            f"--out {directory}: holds files of another run ({_shown(found)}) but no checkpoint.json; "
+            "choose a new directory, remove them, or pass --force to delete them and start over"
+        )
+    taken = [n for n in outputs if (directory / n).exists()]
+    if taken and not force and not found:
+        raise PathplanError(
+            f"--out {directory}: holds {_shown(taken)}, which the run's figures would replace; "
+            "pass --force to replace them, --no-plots to draw none, or choose a new directory"
         )
     if directory.is_dir() and not os.access(directory, os.W_OK | os.X_OK):
         raise PathplanError(f"--out {directory}: not writable")
+    return bool(found)
+
+
+def start_over(directory: Path, figures: tuple[str, ...]) -> list[str]:
+    """``learn --force`` on a run: delete its run files and ``figures`` -> the names deleted.
+
+    Call it holding the run's lock (:mod:`pathplan_cli.runs.lock`); other files are left alone.
+    """
+    directory = Path(directory)
+    names = sorted({*run_files(directory), *(n for n in figures if (directory / n).is_file())})
+    for name in names:
+        try:
+            (directory / name).unlink()
+        except OSError as err:
+            raise PathplanError(f"--force: cannot delete {directory / name} ({err.strerror or err})") from None
+    return names
+
+
+def _shown(names: list[str]) -> str:
+    return ", ".join(names[:3]) + (", ..." if len(names) > 3 else "")
 
 
 def make_run_dir(directory: Path) -> list[Path]:

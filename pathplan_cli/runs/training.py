@@ -152,6 +152,15 @@ def _disk_error(err: PathplanError, run_dir: Path, files: list[Path]) -> Pathpla
     return err
 
 
+def check_counts(exp: Experiment) -> None:
+    """The numbers of a run that only make sense together; checked before anything is created."""
+    total, B = exp.learning.episodes, exp.learning.batch
+    if total % B:
+        raise PathplanError(
+            f"--episodes/learning.episodes ({total:,}) must be a multiple of --batch/learning.batch ({B})"
+        )
+
+
 def prepare(run_dir: Path, episodes: int | None) -> tuple[World, Experiment, LearnerState, dict, dict]:
     """Everything a (resumed) run starts from, checked; nothing is written here."""
     from pathplan_cli.runlog import log_files
@@ -161,9 +170,8 @@ def prepare(run_dir: Path, episodes: int | None) -> tuple[World, Experiment, Lea
     ckpt.verify_inputs(run_dir, inputs)
     if episodes is not None:
         exp = config.with_overrides(exp, episodes=episodes)
+    check_counts(exp)
     total, B = exp.learning.episodes, exp.learning.batch
-    if total % B:
-        raise PathplanError(f"episodes ({total:,}) must be a multiple of batch ({B})")
     if state.episode > total:
         raise PathplanError(
             f"{run_dir / 'checkpoint.json'}: field 'episode' ({state.episode:,}) is more than the run's "
@@ -179,6 +187,8 @@ def prepare(run_dir: Path, episodes: int | None) -> tuple[World, Experiment, Lea
             f"{run_dir}: the checkpoint is at episode {state.episode:,} but there is no log-*.mcap; "
             "a resume would leave the log without those episodes"
         )
+    if state.episode < total and log_files(run_dir):
+        check_log(run_dir, world, exp, state.episode)
     if state.b.shape != LearnerState.start(exp, len(world.team)).b.shape:
         wf = exp.objective.weight_field
         want = (
@@ -195,6 +205,49 @@ def prepare(run_dir: Path, episodes: int | None) -> tuple[World, Experiment, Lea
     if totals["collision_episodes"] > state.episode:
         raise PathplanError(f"{run_dir / 'checkpoint.json'}: field 'totals' does not match 'episode'")
     return world, exp, state, inputs, totals
+
+
+def check_log(run_dir: Path, world: World, exp: Experiment, episodes: int) -> None:
+    """Refuse to append to a log that is not this run's or lacks episodes the checkpoint counts.
+
+    Every file that names a world and an experiment must name the run's (``learning.episodes``
+    aside, which a resume may change); the log must hold each of episodes ``0 .. episodes - 1``.
+    """
+    from pathplan_cli.runlog import read_log
+
+    try:
+        log = read_log(run_dir, expect=episodes)
+    except PathplanError as err:
+        if episodes == 0:
+            return  # nothing counted yet, nothing to lose: the run starts a new file
+        raise PathplanError(
+            f"{run_dir}: cannot resume: the checkpoint is at episode {episodes:,} but the log holds none of them ({err})"
+        ) from None
+    mine = _identity(world.model_dump(mode="json"), exp.model_dump(mode="json"))
+    for f, cfg in zip(log.files, log.file_configs):
+        if cfg is None:
+            continue
+        changed = ckpt.diff(mine, _identity(cfg["world"], cfg["experiment"]))
+        if changed:
+            shown = ", ".join(changed[:3]) + (f" and {len(changed) - 3} more" if len(changed) > 3 else "")
+            raise PathplanError(
+                f"{f}: a log of another run (it differs from this run's world.yaml and experiment.yaml in {shown}); "
+                "a resume appends only to the run's own log: restore its log or start a new run"
+            )
+    held = int(np.count_nonzero(log.index < episodes))
+    if held < episodes:
+        raise PathplanError(
+            f"{run_dir}: cannot resume: the checkpoint is at episode {episodes:,} but the log holds only {held:,} "
+            f"of them ({'; '.join(log.notes)}); a resume would leave the others out of the log for good"
+        )
+
+
+def _identity(world: dict, experiment: dict) -> dict:
+    """A run's world and experiment as its log names them, without ``learning.episodes``."""
+    if not isinstance(experiment, dict) or not isinstance(experiment.get("learning"), dict):
+        return {"world": world, "experiment": experiment}
+    learning = {k: v for k, v in experiment["learning"].items() if k != "episodes"}
+    return {"world": world, "experiment": {**experiment, "learning": learning}}
 
 
 def preflight(world: World, experiment: Experiment, path_every: int, disk_dir: Path, force: bool = False):
