@@ -143,3 +143,62 @@ def test_the_lock_is_reentrant_and_released(tmp_path):
     with run_lock(tmp_path), run_lock(tmp_path):
         assert (tmp_path / ".lock").read_text().strip() == str(os.getpid())
     assert not (tmp_path / ".lock").exists()
+
+
+def test_tune_out_on_a_learn_run_is_refused_and_the_run_still_resumes(run, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(run, copy)
+    before = snapshot(copy)
+    refused(invoke("tune", "--out", copy, "-b", 1000, "--holdout", 100, "-q", "--no-plots"), f"--out {copy}", "run")
+    assert snapshot(copy) == before
+    res = invoke("learn", "--resume", copy, "-n", 3000, "-q", "--no-plots")
+    assert res.exit_code == 0, res.output
+
+
+@pytest.fixture(scope="module")
+def suite(tmp_path_factory):
+    d = tmp_path_factory.mktemp("suite") / "s"
+    res = invoke("worlds", "generate", "--n", 2, "--seed", 0, "--out", d, "--size", "60,60")
+    assert res.exit_code == 0, res.output
+    return d
+
+
+def test_worlds_figure_writes_through_the_output_guard(run, suite, tmp_path):
+    png = tmp_path / "f.png"
+    png.write_bytes(b"mine")
+    refused(invoke("worlds", "figure", suite, "--out", png), "--out", "--force")
+    assert png.read_bytes() == b"mine"
+    assert invoke("worlds", "figure", suite, "--out", png, "--force").exit_code == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    refused(invoke("worlds", "figure", suite, "--out", tmp_path / "x.txt"), "--out", "expected a .png file")
+    before = snapshot(run)
+    for args in ([], ["--force"]):
+        refused(invoke("worlds", "figure", suite, "--out", run / "weights.json", *args), "--out", "weights.json")
+    assert snapshot(run) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]
+
+
+def test_plot_replaces_a_runs_figures_only_with_force(tmp_path):
+    run = make_run(tmp_path, 2000)
+    assert invoke("plot", run).exit_code == 0  # none there yet: drawn
+    (run / "fig4_weights.png").write_bytes(b"kept")
+    before = snapshot(run)
+    refused(invoke("plot", run), "fig3_reward.png", "file exists", "--force")
+    assert snapshot(run) == before
+    res = invoke("plot", run, "--force")
+    assert res.exit_code == 0, res.output
+    assert (run / "fig4_weights.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_learn_out_never_replaces_a_users_figure(tmp_path):
+    (tmp_path / "w.yaml").write_text(SMALL)
+    d = tmp_path / "d"
+    d.mkdir()
+    (d / "fig3_reward.png").write_bytes(b"mine")
+    refused(invoke("learn", tmp_path / "w.yaml", "-o", d, "-n", 1000, "-q"), "--out", "fig3_reward.png", "--force")
+    assert sorted(p.name for p in d.iterdir()) == ["fig3_reward.png"]
+    res = invoke("learn", tmp_path / "w.yaml", "-o", d, "-n", 1000, "-q", "--no-plots")  # draws no figure
+    assert res.exit_code == 0, res.output
+    assert (d / "fig3_reward.png").read_bytes() == b"mine"

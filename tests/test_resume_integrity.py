@@ -3,6 +3,7 @@ edited inputs, damaged checkpoints, damaged run directories; resume output cover
 
 import json
 import random
+import re
 import shutil
 
 import pytest
@@ -213,3 +214,42 @@ def test_after_kill_9_weights_json_agrees_with_the_checkpoint(tmp_path):
     assert ck["episode"] >= 6000
     assert (w["episodes"], w["final"]) == (ck["episode"], ck["b"])
     assert w["collision_episodes"] == ck["totals"]["collision_episodes"]
+
+
+def test_a_resume_refuses_a_log_that_lacks_episodes_the_checkpoint_counts(run):
+    (run / "log-0000.mcap").write_bytes(b"")  # the checkpoint is at 2,000
+    before = snapshot(run)
+    refused(invoke("learn", "--resume", run, *MORE), "log-0000.mcap", "2,000")
+    assert snapshot(run) == before
+
+
+def test_a_resume_refuses_a_truncated_log(run):
+    log = run / "log-0000.mcap"
+    log.write_bytes(log.read_bytes()[: log.stat().st_size // 3])
+    before = snapshot(run)
+    refused(invoke("learn", "--resume", run, *MORE), "log-0000.mcap", "missing from the log", "..1999")
+    assert snapshot(run) == before
+
+
+def test_a_resume_refuses_the_log_of_another_run(run, tmp_path):
+    other = make_run(tmp_path, 2000, "other", "--seed", 7)  # the same world, another seed
+    shutil.copy(other / "log-0000.mcap", run / "log-0000.mcap")
+    before = snapshot(run)
+    refused(invoke("learn", "--resume", run, *MORE), str(run / "log-0000.mcap"), "another run", "learning.seed")
+    assert snapshot(run) == before
+
+
+def test_replay_reports_episodes_missing_at_the_start_and_the_end(run):
+    res = invoke("learn", "--resume", run, *MORE)  # log-0001.mcap holds 2,000..3,999
+    assert res.exit_code == 0, res.output
+    (run / "log-0000.mcap").write_bytes(b"")
+    text = " ".join(invoke("replay", run).output.split())
+    assert "2,000 episodes missing from the log: 0..1999" in text, text
+    log = run / "log-0001.mcap"
+    log.write_bytes(log.read_bytes()[: log.stat().st_size // 2])  # its last chunks lost; the checkpoint is at 4,000
+    text = " ".join(invoke("replay", run).output.split())
+    m = re.search(
+        r"([\d,]+) episodes missing from the log: 0\.\.1999, (\d+)\.\.3999 \(the checkpoint counts 4,000\)", text
+    )
+    assert m is not None, text
+    assert int(m.group(1).replace(",", "")) == 2000 + 4000 - int(m.group(2))
