@@ -13,7 +13,7 @@ def force_option(help: str) -> Any:
     return Annotated[bool, typer.Option("--force", help=help)]
 
 
-ForceOpt = force_option("Run even if the log may not fit the disk or takes over a day.")  # learn's
+ForceOpt = force_option("Replace existing output files (never a file of a run directory).")
 
 
 def target(path: Path | None, flag: str, suffix: str, force: bool) -> Path | None:
