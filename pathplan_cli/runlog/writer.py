@@ -197,7 +197,7 @@ class RunLog:
         self._closed = False
         self.episodes_written = 0
         self._since_flush = 0
-        self._last: tuple[int, np.ndarray, list[int], dict] | None = None  # last episode, for its /path
+        self._last: tuple[int, bytes] | None = None  # last episode and its /path
         self._last_path = -1
         self._last_b: list[float] = list(experiment.objective.initial_weights())
         self._team_names = [r.name for r in world.team]
@@ -336,7 +336,7 @@ class RunLog:
             f.episodes += j - i
             self._since_flush += j - i
             if j - 1 in paths:
-                self._write_path(batch, j - 1, log_time(index[j - 1]))
+                self._write_path(batch, j - 1)
             if self._since_flush >= self.flush_every:
                 self._last_b = batch.b_after[j - 1].tolist()
                 self._flush(int(index[j - 1]) + 1)
@@ -344,12 +344,7 @@ class RunLog:
         j = n - 1
         self.episodes_written += n
         self._last_b = batch.b_after[j].tolist()
-        self._last = (
-            int(index[j]),
-            batch.positions[j, : batch.steps[j] + 1].copy(),
-            batch.collision_steps(j),
-            self._path_info(batch, j),
-        )
+        self._last = (int(index[j]), self._path_update(batch, j))  # the batch's buffers are reused
 
     @staticmethod
     def _path_info(batch: EpisodeBatch, i: int) -> dict:
@@ -361,15 +356,19 @@ class RunLog:
             "b": [round(v, 6) for v in batch.b_after[i].tolist()],
         }
 
-    def _write_path(self, batch: EpisodeBatch, i: int, t: int) -> None:
-        n = int(batch.steps[i])
+    def _path_update(self, batch: EpisodeBatch, i: int) -> bytes:
+        """``/path`` of episode ``i`` (stamped at its ``log_time``), serialized."""
+        t, info = log_time(batch.index[i]), self._path_info(batch, i)
         if isinstance(batch, TeamBatch):  # every robot's path, one colour each
             paths = [batch.robot_positions[i, r, : int(batch.robot_steps[i, r]) + 1] for r in range(batch.robots)]
             coll = [(np.flatnonzero(batch.robot_collided[i, r]) + 1).tolist() for r in range(batch.robots)]
-            up = team_path_scene(paths, coll, t, self._path_info(batch, i))
-        else:
-            up = path_scene(batch.positions[i, : n + 1], batch.collision_steps(i), t, self._path_info(batch, i))
-        self._file.w.add_message(self._file.ch_path, t, up.SerializeToString(), t)
+            return team_path_scene(paths, coll, t, info).SerializeToString()
+        n = int(batch.steps[i])
+        return path_scene(batch.positions[i, : n + 1], batch.collision_steps(i), t, info).SerializeToString()
+
+    def _write_path(self, batch: EpisodeBatch, i: int) -> None:
+        t = log_time(batch.index[i])
+        self._file.w.add_message(self._file.ch_path, t, self._path_update(batch, i), t)
         self._last_path = int(batch.index[i])
 
     def _flush(self, episodes: int) -> None:
@@ -388,10 +387,10 @@ class RunLog:
     def _finish_file(self) -> None:
         f = self._file
         if self._last is not None and f.started:
-            k, pos, cs, info = self._last
+            k, path = self._last
             if self.path_every and self._last_path != k:
                 t = log_time(k)
-                f.w.add_message(f.ch_path, t, path_scene(pos, cs, t, info).SerializeToString(), t)
+                f.w.add_message(f.ch_path, t, path, t)
                 self._last_path = k
             f.progress(k + 1, self._last_b)
         f.finish()
