@@ -3,6 +3,8 @@ the team episode, its eligibility, and one robot as a team of one, bit for bit."
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import yaml
@@ -38,8 +40,10 @@ def team_experiment(**interaction) -> Experiment:
     "robots, words",
     [
         ([robot("a", [5, 5], [30, 5]), robot("b", [6.5, 5], [10, 5])], ["robots[1].start", "overlaps"]),
-        ([robot("a", [5, 5], [30, 5]), robot("b", [35, 5], [31, 5])], ["robots[1].goal", "overlaps"]),
-        ([robot("a", [5, 5], [34, 5]), robot("b", [35, 5], [10, 5])], ["robots[0].goal", "lies on", "start"]),
+        (
+            [robot("a", [5, 5], [30, 5], goal_radius=0), robot("b", [35, 5], [31, 5], goal_radius=0)],
+            ["robots[1].goal", "overlaps", "cannot both arrive"],
+        ),
         ([robot("a", [5, 5], [30, 5]), robot("a", [35, 5], [10, 5])], ["robots[1].name", "already"]),
         ([robot("a", [5, 5], [30, 5]), robot("b", [35, 9.5], [10, 5])], ["robots[1].start", "wall"]),
         ([robot(f"r{i}", [1.5 + 2.1 * i, 3], [1.5 + 2.1 * i, 7]) for i in range(MAX_ROBOTS + 1)], ["robots", "16"]),
@@ -51,6 +55,31 @@ def test_bad_teams_are_refused_naming_the_field(robots, words):
         team_world(*robots)
     for w in words:
         assert w in str(err.value), str(err.value)
+
+
+def test_a_goal_on_another_robots_start_is_allowed(tmp_path):
+    """The swap: each robot's goal is the other's start, which it has left by the time it arrives."""
+    doc = {**ARENA, "robots": [robot("a", [5, 5], [35, 5]), robot("b", [35, 5], [5, 5])]}
+    assert team_world(*doc["robots"]).robots[0].goal == (35, 5)
+    (tmp_path / "swap.yaml").write_text(yaml.safe_dump(doc))
+    res = invoke("plan", tmp_path / "swap.yaml", "-e", "team", "--deterministic", "--json")
+    assert res.exit_code == 0, res.output
+    assert [r["trajectory"][0] for r in json.loads(res.stdout)["robots"]] == [[5, 5], [35, 5]]
+
+
+@pytest.mark.parametrize(
+    "apart, goal_radius, refused", [(1.0, 0.5, True), (1.01, 0.5, False), (0.0, 1.0, True), (0.0, 1.01, False)]
+)
+def test_two_goals_are_refused_only_if_both_robots_cannot_arrive(apart, goal_radius, refused):
+    # radii 1 + 1: two robots touch within 2; arrived in their goal discs they can be at most
+    # apart + 2 * goal_radius from each other: 2 (refused), or just over 2 (allowed)
+    a = robot("a", [5, 5], [20, 5], goal_radius=goal_radius)
+    b = robot("b", [35, 5], [20 + apart, 5], goal_radius=goal_radius)
+    if refused:
+        with pytest.raises(PathplanError, match=r"robots\[1\]\.goal.*cannot both arrive"):
+            team_world(a, b)
+    else:
+        assert team_world(a, b).robots[1].goal == (20 + apart, 5)
 
 
 def test_a_team_and_a_top_level_start_are_refused():

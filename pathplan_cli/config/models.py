@@ -289,24 +289,26 @@ class World(_Strict):
                         f"`robots[{i}].{key}` {list(getattr(r, key))} is inside an obstacle or on a wall "
                         f"(clearance 0 with robot_radius {r.robot_radius})"
                     )
-        # Discs of two robots may not touch at their starts, nor at their goals, nor a goal at another's start.
-        pairs = [("start", "start", "overlaps"), ("goal", "goal", "overlaps"), ("goal", "start", "lies on")]
+        # What cannot be planned: two robots touching at t = 0, or two goals no robot pair can both
+        # reach without touching (the farthest points of the goal discs, ||g_i - g_j|| + r_i + r_j, within
+        # rho_i + rho_j). A goal on another robot's start is allowed: that robot may have left.
         for i, a in enumerate(self.robots):
-            for j, b in enumerate(self.robots):
-                for ka, kb, verb in pairs:
-                    if i == j or (ka == kb and j < i):
-                        continue
-                    pa, pb = getattr(a, ka), getattr(b, kb)
-                    gap = float(np.hypot(pa[0] - pb[0], pa[1] - pb[1])) - a.robot_radius - b.robot_radius
-                    if gap <= 0:
-                        who, other = (j, i) if ka == kb else (i, j)
-                        mine, theirs = (kb, ka) if ka == kb else (ka, kb)
-                        raise ValueError(
-                            f"`robots[{who}].{mine}` {list(getattr(self.robots[who], mine))} {verb} "
-                            f"robots[{other}]'s {theirs} {list(getattr(self.robots[other], theirs))} "
-                            f"(centres {gap + a.robot_radius + b.robot_radius:g} apart, radii "
-                            f"{self.robots[who].robot_radius:g} + {self.robots[other].robot_radius:g})"
-                        )
+            for j in range(i + 1, len(self.robots)):
+                b = self.robots[j]
+                touch = a.robot_radius + b.robot_radius
+                d = float(np.hypot(a.start[0] - b.start[0], a.start[1] - b.start[1]))
+                if d <= touch:
+                    raise ValueError(
+                        f"`robots[{j}].start` {list(b.start)} overlaps robots[{i}]'s start {list(a.start)} "
+                        f"(centres {d:g} apart, radii {b.robot_radius:g} + {a.robot_radius:g})"
+                    )
+                d = float(np.hypot(a.goal[0] - b.goal[0], a.goal[1] - b.goal[1]))
+                if d + a.goal_radius + b.goal_radius <= touch:
+                    raise ValueError(
+                        f"`robots[{j}].goal` {list(b.goal)} overlaps robots[{i}]'s goal {list(a.goal)}: the two "
+                        f"cannot both arrive without touching (centres {d:g} apart, goal_radius {b.goal_radius:g} + "
+                        f"{a.goal_radius:g}, radii {b.robot_radius:g} + {a.robot_radius:g})"
+                    )
         return self
 
 

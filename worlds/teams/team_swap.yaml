@@ -1,5 +1,5 @@
 # Two robots swap ends through a corridor 10 wide and 40 long (x 20..60, y 10..20).
-# Each goal is 4 below the other robot's start, so no goal lies on a start.
+# Each goal is 4 below the other robot's start.
 # Measured under experiments/team.yaml (repulsion b_rep = 1, L_rr = 5):
 # - unlearned, deterministic (b = 1, 1, 1, 1): both enter the corridor, stop
 #   6 apart in its middle (each plans against where the other is, and the
