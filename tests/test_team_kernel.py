@@ -51,7 +51,7 @@ def assert_agree(team, exp, n, chunk=40):
     return ra
 
 
-@pytest.mark.parametrize("world", ["team_swap", "team_crossing"])
+@pytest.mark.parametrize("world", ["team_swap", "team_crossing", "team_circle"])
 def test_compiled_team_matches_the_reference_with_learning(world):
     exp = load_experiment("experiments/team.yaml").model_copy(deep=True)
     exp = parse(Experiment, {**exp.model_dump(mode="json"), "learning": {"epsilon": 1e-3, "seed": 3}}, "e")

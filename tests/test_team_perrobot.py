@@ -89,7 +89,7 @@ def learn_both(team: TeamScene, exp: Experiment, n: int, chunk: int = 40):
     return out
 
 
-@pytest.mark.parametrize("world", ["team_swap", "team_crossing"])
+@pytest.mark.parametrize("world", ["team_swap", "team_crossing", "team_circle"])
 def test_compiled_per_robot_weights_match_the_reference_with_learning(world):
     exp = per_robot(load_experiment(TEAM), epsilon=1e-3, seed=3)
     team = TeamScene.build(load_world(world), exp)
