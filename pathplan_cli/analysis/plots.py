@@ -2,7 +2,7 @@
 
 * Fig. 3: ``R``, ``R_time``, ``R_dist`` averaged over each window of episodes
   (10,000 in the paper); several runs (seeds) give a mean +- sd band;
-* Fig. 4: the weights ``b1``, ``b2``, ``b3`` over learning;
+* Fig. 4: the weights ``b1``, ``b2``, ``b3`` (and a team's ``b_rep``, ``b_att``) over learning;
 * Figs. 5-6: the deterministic path (``T -> 0``, argmin) with the initial and the
   learned weights, re-planned from the logged world and experiment;
 * a weight-field run (Sect. 4.3) adds Fig. 7, each ``b_k(x, y)`` as a heat map
@@ -165,20 +165,38 @@ def plot_rewards(
     return _save(fig, Path(path_png))
 
 
-def plot_weights(logs: LogData | Sequence[LogData], path_png: str | Path, max_points: int = 2000) -> Path:
-    """Fig. 4: ``b1``, ``b2``, ``b3`` after each episode (thinned to ``max_points``).
+INTERACTION_LABELS = {"rep": ("b_rep (E_rep)", "tab:purple"), "att": ("b_att (E_att)", "tab:orange")}
 
-    Several logs (one per seed) are drawn in the same colours, the first solid."""
+
+def weight_columns(log: LogData) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
+    """Every weight the run learns, as ``(label, colour, before (n,), after (n,))``: b1..b3, then a
+    team's interaction weights (``b_rep``, ``b_att``) present in its experiment."""
+    cols = [
+        (label, color, log.b_before[:, k], log.b_after[:, k])
+        for k, (label, color) in enumerate(zip(TERM_LABELS, ("tab:blue", "tab:green", "tab:red"), strict=True))
+    ]
+    for name, _ in log.experiment.objective.interaction_terms():
+        k = ("rep", "att").index(name)
+        cols.append((*INTERACTION_LABELS[name], log.interaction_b_before[:, k], log.interaction_b_after[:, k]))
+    return cols
+
+
+def weights_figure(logs: LogData | Sequence[LogData], max_points: int = 2000):
+    """Fig. 4 as a matplotlib Figure: every weight after each episode (thinned to ``max_points``),
+    each named in the legend. Several logs (one per seed) are drawn in the same colours, the first
+    solid. Per-robot weights: the log holds robot 0's row, and the title says so."""
     logs = [logs] if isinstance(logs, LogData) else list(logs)
     for log in logs:
         _need_episodes(log)
     fig, ax = plt.subplots(figsize=FIGSIZE)
+    below = False
     for j, log in enumerate(logs):
         step = max(1, int(np.ceil(len(log) / max_points)))
         sel = np.r_[np.arange(0, len(log), step), len(log) - 1]
         x = np.r_[log.index[0], log.index[sel] + 1]  # b after episode k = b before episode k+1
-        for k, (label, color) in enumerate(zip(TERM_LABELS, ("tab:blue", "tab:green", "tab:red"))):
-            y = np.r_[log.b_before[0, k], log.b_after[sel, k]]
+        for label, color, before, after in weight_columns(log):
+            y = np.r_[before[0], after[sel]]
+            below |= bool((after < 0).any())
             ax.plot(
                 x,
                 y,
@@ -188,16 +206,26 @@ def plot_weights(logs: LogData | Sequence[LogData], path_png: str | Path, max_po
                 alpha=1.0 if j == 0 else 0.5,
                 label=label if j == 0 else None,
             )
-    if any((log.b_after < 0).any() for log in logs):
+    if below:
         ax.axhline(0.0, color="0.5", lw=0.8, ls=":")  # b3 < 0 makes E_clsn attract (Eq. 5)
     seeds = f", {len(logs)} runs (first solid)" if len(logs) > 1 else ""
-    ax.set_title(f"Weights over learning ({logs[0].world.name}, {len(logs[0]):,} episodes{seeds})", fontsize=10)
+    wf = logs[0].experiment.objective.weight_field
+    who = (
+        f", robot 0 ({logs[0].world.team[0].name})'s row of the per-robot weights" if wf and wf.kind == "robot" else ""
+    )
+    title = f"Weights over learning ({logs[0].world.name}, {len(logs[0]):,} episodes{seeds}{who})"
+    ax.set_title(title, fontsize=10)
     ax.set_xlabel("episode")
     ax.set_ylabel("weight")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
-    return _save(fig, Path(path_png))
+    return fig
+
+
+def plot_weights(logs: LogData | Sequence[LogData], path_png: str | Path, max_points: int = 2000) -> Path:
+    """Fig. 4 (:func:`weights_figure`) -> PNG."""
+    return _save(weights_figure(logs, max_points), Path(path_png))
 
 
 def deterministic_path(log: LogData, weights: Sequence[float]):

@@ -62,12 +62,9 @@ def plot_team_episode(world: World, episode, path_png: str | Path, title: str = 
 
 
 def learned_weights(log) -> np.ndarray:
-    """A team run's last logged weights, every column (the log's table holds b1..b3; the
-    interaction columns are in the last episode's message)."""
-    b = list(log.b_after[-1])
-    last = log.episode(int(log.index[-1]))
-    extra = dict(zip(("rep", "att"), last.get("interaction_b_after", [0.0, 0.0]), strict=True))
-    b += [extra[name] for name, _ in log.experiment.objective.interaction_terms()]
+    """A team run's last logged weights, every column: b1..b3, then the interaction weights present."""
+    extra = dict(zip(("rep", "att"), log.interaction_b_after[-1].tolist(), strict=True))
+    b = [*log.b_after[-1].tolist(), *(extra[name] for name, _ in log.experiment.objective.interaction_terms())]
     return np.array(b, dtype=float)
 
 

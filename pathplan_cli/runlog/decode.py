@@ -27,9 +27,13 @@ SCALARS = np.dtype(
         ("b_before", "<f8", (3,)),
         ("b_after", "<f8", (3,)),
         ("eligibility", "<f8", (3,)),
+        ("interaction_b_before", "<f8", (2,)),
+        ("interaction_b_after", "<f8", (2,)),
         ("file", "<i4"),
     ]
 )
+"""``interaction_b_*``: a team's ``(b_rep, b_att)`` (0 where absent, and for one robot: such a message
+never has the fixed-width head, so it is decoded through protobuf)."""
 _TERMS = ("b_before", "b_after", "eligibility")
 
 
@@ -83,6 +87,8 @@ def _fill_protobuf(rows: np.ndarray, datas: list[bytes], which: list[int]) -> np
             (bb.goal, bb.smth, bb.clsn),
             (ba.goal, ba.smth, ba.clsn),
             (el.goal, el.smth, el.clsn),
+            (bb.rep, bb.att),
+            (ba.rep, ba.att),
             rows["file"][i],
         )
     return good

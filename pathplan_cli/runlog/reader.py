@@ -33,7 +33,8 @@ class LogData:
 
     index, steps, arrived, arrival_time (-1 on timeout), n_collisions: (n,) ints/bools;
     min_clearance [world units], R, R_time, R_dist: (n,) floats; b_before, b_after,
-    eligibility: (n, 3) in the order (goal, smth, clsn). files: the MCAP files read;
+    eligibility: (n, 3) in the order (goal, smth, clsn); interaction_b_before, interaction_b_after:
+    (n, 2), a team's (b_rep, b_att), 0 where the term is absent. files: the MCAP files read;
     notes: what the reader had to recover or skip (empty for a clean log);
     wall_duration: seconds of writing, summed over files (None if unknown).
     """
@@ -55,6 +56,8 @@ class LogData:
     b_before: np.ndarray
     b_after: np.ndarray
     eligibility: np.ndarray
+    interaction_b_before: np.ndarray
+    interaction_b_after: np.ndarray
     notes: list[str] = field(default_factory=list)
     wall_duration: float | None = None
     progress: list[dict] = field(default_factory=list)
