@@ -48,7 +48,7 @@ def test_an_existing_output_needs_force_and_is_replaced_atomically(run, tmp_path
     assert csv.read_text() == "keep me"
     res = invoke("replay", run, "--export-csv", csv, "--force")
     assert res.exit_code == 0, res.output
-    assert csv.read_text().startswith("index,steps")
+    assert csv.read_text().startswith("index,robot,steps")
     assert [p.name for p in tmp_path.iterdir()] == ["e.csv"]  # no temporary file left
 
 

@@ -208,6 +208,7 @@ def episode_gif(log: LogData, k: int, path: str | Path, fps: float = 4.0, dpi: i
 
 CSV_COLUMNS = (
     "index",
+    "robot",
     "steps",
     "arrived",
     "arrival_time",
@@ -226,31 +227,44 @@ CSV_COLUMNS = (
     "e2",
     "e3",
 )
-"""``arrival_time`` is empty on a timeout; ``e1..e3``: eligibility sums ``sum_t e_k(t)``."""
+"""One row per robot per episode (one robot: one row, ``robot`` its name, ``robot`` in a classic world).
+``steps`` .. ``R_dist`` are that robot's (``n_collisions`` with obstacles and walls; ``arrival_time``
+empty on a timeout); ``b*`` and ``e1..e3`` (eligibility sums ``sum_t e_k(t)``) the episode's, the same
+on each of its robots' rows; with per-robot weights the log holds robot 0's row, and the other
+robots' rows leave them empty."""
 
 
 def export_csv(log: LogData, path: str | Path) -> Path:
-    """Per-episode scalars, one row per episode, columns :data:`CSV_COLUMNS` (floats as ``repr``)."""
+    """Per-episode scalars, a row per robot per episode, columns :data:`CSV_COLUMNS` (floats as ``repr``)."""
+    from pathplan_cli.runlog.robots import robot_table
+
+    names = [r.name for r in log.world.team]
+    R, n = len(names), len(log)
+    rob = robot_table(log)
+    wf = log.experiment.objective.weight_field
+    own = np.tile(np.arange(R) == 0, n) if wf is not None and wf.kind == "robot" else np.ones(n * R, bool)
+
+    def episode(a: np.ndarray) -> list:  # the episode's value on each of its robots' rows
+        return [v if keep else "" for v, keep in zip(np.repeat(a, R).tolist(), own.tolist(), strict=True)]
+
+    cols = [
+        np.repeat(log.index, R).tolist(),
+        names * n,
+        rob["steps"].ravel().tolist(),
+        rob["arrived"].ravel().astype(int).tolist(),
+        [("" if a < 0 else a) for a in rob["arrival_time"].ravel().tolist()],
+        rob["n_collisions"].ravel().tolist(),
+        *(rob[name].ravel().tolist() for name in ("min_clearance", "R", "R_time", "R_dist")),
+        *(episode(log.b_before[:, j]) for j in range(3)),
+        *(episode(log.b_after[:, j]) for j in range(3)),
+        *(episode(log.eligibility[:, j]) for j in range(3)),
+    ]
     path = Path(path)
     try:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         with open(path, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(CSV_COLUMNS)
-            cols = [
-                log.index.tolist(),
-                log.steps.tolist(),
-                log.arrived.astype(int).tolist(),
-                [("" if a < 0 else a) for a in log.arrival_time.tolist()],
-                log.n_collisions.tolist(),
-                log.min_clearance.tolist(),
-                log.R.tolist(),
-                log.R_time.tolist(),
-                log.R_dist.tolist(),
-                *(log.b_before[:, j].tolist() for j in range(3)),
-                *(log.b_after[:, j].tolist() for j in range(3)),
-                *(log.eligibility[:, j].tolist() for j in range(3)),
-            ]
             w.writerows(zip(*cols))
     except OSError as err:
         raise PathplanError(f"{path}: cannot write the CSV ({err.strerror or err})") from None

@@ -140,6 +140,6 @@ def replay(
         after.append(("csv", str(export_csv)))
     out.print(render.replay_table(f"replay: {run_dir}", summ, rp.sparkline(summ["curve"], 0.0, 10.0), after))
     if ep is not None:
-        b = f"{render.vec(np.round(ep['b_before'], 5))} -> {render.vec(np.round(ep['b_after'], 5))}"
-        path = " ".join(render.pt(p) for p in ep["trajectory"])
-        out.print(render.episode_table(f"episode {k}", ep, after=[("b before -> after", b), ("path", path)]))
+        interaction = [name for name, _ in log.experiment.objective.interaction_terms()]
+        for table in render.logged_episode_tables(k, ep, interaction):
+            out.print(table)

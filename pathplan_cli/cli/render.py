@@ -62,12 +62,11 @@ def worlds_tables(worlds: Iterable[tuple[str, Any]], experiments: Iterable[tuple
 def episode_table(title: str, ep: Mapping[str, Any], before: Rows = (), after: Rows = ()) -> Table:
     """One episode's outcome (``plan``, ``replay --episode``).
 
-    ``ep``: ``arrived``, ``arrival_time``, ``velocities``, ``collision_steps``,
+    ``ep``: ``arrived``, ``arrival_time``, ``trajectory``, ``collision_steps``,
     ``min_clearance``, ``R``, ``R_time``, ``R_dist``; ``before``/``after``: extra rows.
     """
-    arrived = (
-        f"yes, at t = {ep['arrival_time']}" if ep["arrived"] else f"no (timeout after {len(ep['velocities'])} steps)"
-    )
+    steps = len(ep["trajectory"]) - 1
+    arrived = f"yes, at t = {ep['arrival_time']}" if ep["arrived"] else f"no (timeout after {steps} steps)"
     rows = [
         *before,
         ("arrived", arrived),
@@ -77,6 +76,34 @@ def episode_table(title: str, ep: Mapping[str, Any], before: Rows = (), after: R
         *after,
     ]
     return _pairs(title, rows)
+
+
+def logged_episode_tables(k: int, ep: Mapping[str, Any], interaction: Sequence[str] = ()) -> list[Table]:
+    """``replay --episode``: a logged episode (``LogData.episode``); a team's, every robot's table and
+    the team's. ``interaction``: the names (``rep``, ``att``) of the run's interaction terms."""
+    path = [("path", " ".join(pt(p) for p in ep["trajectory"]))]
+    b = f"{vec(np.round(ep['b_before'], 5))} -> {vec(np.round(ep['b_after'], 5))}"
+    if "robots" not in ep:
+        return [episode_table(f"episode {k}", ep, after=[("b before -> after", b), *path])]
+    tables = [
+        episode_table(f"episode {k}, robot {r['name']}", r, after=[("path", " ".join(pt(p) for p in r["trajectory"]))])
+        for r in ep["robots"]
+    ]
+    arrived = sum(r["arrived"] for r in ep["robots"])
+    pairs = ", ".join(f"{'-'.join(c['robots'])} at t = {c['step']}" for c in ep["collision_pairs"]) or "none"
+    extra = dict(zip(("rep", "att"), ep["interaction_b_after"], strict=True))
+    rows = [
+        ("all arrived", "yes" if ep["arrived"] else f"no ({arrived} of {len(ep['robots'])})"),
+        ("robot-robot collisions", pairs),
+        ("min inter-robot distance", fmt(ep["min_inter_robot_distance"])),
+        (
+            "team R (mean or worst of the robots')",
+            f"{ep['R']:.3f}  (R_time {ep['R_time']:.3f}, R_dist {ep['R_dist']:.3f})",
+        ),
+        ("b1..b3 before -> after", b),
+        *((f"b_{name} after", f"{extra[name]:g}") for name in interaction),
+    ]
+    return [*tables, _pairs(f"episode {k}, the team", rows)]
 
 
 STEP_COLUMNS = ("t", "r_t-1", "v_t-1", "E_goal", "E_smth", "E_clsn", "E_v", "alt v", "alt E_v", "pi(v_t-1)")

@@ -3,7 +3,7 @@
 files (names, topics, timeline), schema (``pathplan.Episode`` and its fast encoder),
 scenes (Foxglove ``/world`` and ``/path``), writer (:class:`RunLog`), chunks (damage-
 tolerant chunk access on the ``mcap`` library), decode (``/episode`` scalars in bulk),
-reader (:func:`read_log`, :class:`LogData`).
+reader (:func:`read_log`, :class:`LogData`), robots (a team's per-robot outcomes, read again).
 """
 
 from pathplan_cli.runlog.files import NS_PER_EPISODE, log_files
