@@ -17,7 +17,7 @@ def text(renderable) -> str:
 EP = {
     "arrived": False,
     "arrival_time": None,
-    "velocities": [[1, 0], [1, 0], [0, 1]],
+    "trajectory": [[0, 0], [1, 0], [2, 0], [2, 1]],
     "collision_steps": [2],
     "min_clearance": math.inf,
     "R": 1.0,

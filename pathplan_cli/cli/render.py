@@ -78,29 +78,36 @@ def episode_table(title: str, ep: Mapping[str, Any], before: Rows = (), after: R
     return _pairs(title, rows)
 
 
+def _path(trajectory: Sequence[Sequence[float]]) -> tuple[str, str]:
+    return ("path", " ".join(pt(p) for p in trajectory))
+
+
+def _pairs_text(collision_pairs: Iterable[Mapping[str, Any]]) -> str:
+    return ", ".join(f"{'-'.join(c['robots'])} at t = {c['step']}" for c in collision_pairs) or "none"
+
+
+def _team_R(doc: Mapping[str, Any]) -> tuple[str, str]:
+    return (
+        "team R (mean or worst of the robots')",
+        f"{doc['R']:.3f}  (R_time {doc['R_time']:.3f}, R_dist {doc['R_dist']:.3f})",
+    )
+
+
 def logged_episode_tables(k: int, ep: Mapping[str, Any], interaction: Sequence[str] = ()) -> list[Table]:
     """``replay --episode``: a logged episode (``LogData.episode``); a team's, every robot's table and
     the team's. ``interaction``: the names (``rep``, ``att``) of the run's interaction terms."""
-    path = [("path", " ".join(pt(p) for p in ep["trajectory"]))]
-    b = f"{vec(np.round(ep['b_before'], 5))} -> {vec(np.round(ep['b_after'], 5))}"
+    b = ("b before -> after", f"{vec(np.round(ep['b_before'], 5))} -> {vec(np.round(ep['b_after'], 5))}")
     if "robots" not in ep:
-        return [episode_table(f"episode {k}", ep, after=[("b before -> after", b), *path])]
-    tables = [
-        episode_table(f"episode {k}, robot {r['name']}", r, after=[("path", " ".join(pt(p) for p in r["trajectory"]))])
-        for r in ep["robots"]
-    ]
+        return [episode_table(f"episode {k}", ep, after=[b, _path(ep["trajectory"])])]
+    tables = [episode_table(f"episode {k}, robot {r['name']}", r, after=[_path(r["trajectory"])]) for r in ep["robots"]]
     arrived = sum(r["arrived"] for r in ep["robots"])
-    pairs = ", ".join(f"{'-'.join(c['robots'])} at t = {c['step']}" for c in ep["collision_pairs"]) or "none"
     extra = dict(zip(("rep", "att"), ep["interaction_b_after"], strict=True))
     rows = [
         ("all arrived", "yes" if ep["arrived"] else f"no ({arrived} of {len(ep['robots'])})"),
-        ("robot-robot collisions", pairs),
+        ("robot-robot collisions", _pairs_text(ep["collision_pairs"])),
         ("min inter-robot distance", fmt(ep["min_inter_robot_distance"])),
-        (
-            "team R (mean or worst of the robots')",
-            f"{ep['R']:.3f}  (R_time {ep['R_time']:.3f}, R_dist {ep['R_dist']:.3f})",
-        ),
-        ("b1..b3 before -> after", b),
+        _team_R(ep),
+        ("b1..b3 before -> after", b[1]),
         *((f"b_{name} after", f"{extra[name]:g}") for name in interaction),
     ]
     return [*tables, _pairs(f"episode {k}, the team", rows)]
@@ -264,7 +271,7 @@ def team_table(title: str, doc: Mapping[str, Any], before: Rows = (), after: Row
         rows.append(
             (f"robot {r['name']}", f"{arrived}; {hits}; min clearance {fmt(r['min_clearance'])}; R {r['R']:.3f}")
         )
-    pairs = ", ".join(f"{'-'.join(c['robots'])} at t = {c['step']}" for c in doc["collision_pairs"]) or "none"
+    pairs = _pairs_text(doc["collision_pairs"])
     rows += [
         (
             "all arrived",
@@ -274,10 +281,7 @@ def team_table(title: str, doc: Mapping[str, Any], before: Rows = (), after: Row
         ),  # fmt: skip
         ("robot-robot collisions", pairs),
         ("min inter-robot distance", fmt(doc["min_inter_robot_distance"])),
-        (
-            "team R (mean or worst of the robots')",
-            f"{doc['R']:.3f}  (R_time {doc['R_time']:.3f}, R_dist {doc['R_dist']:.3f})",
-        ),
+        _team_R(doc),
         *after,
     ]
     return _pairs(title, rows)
