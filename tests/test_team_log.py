@@ -5,6 +5,7 @@ every weight, each named in its legend, ``replay --episode`` shows every robot, 
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import pytest
@@ -114,6 +115,10 @@ def test_replay_episode_shows_every_robots_table(swap_run):
         assert f"episode 49, robot {r['name']}" in res.output
         assert " ".join(pt(p) for p in r["trajectory"][:2]) in res.output  # that robot's path
     assert "episode 49, the team" in res.output and "b_rep after" in res.output
+    res = invoke("replay", swap_run, "--json")  # the summary's weights: every one, b_rep too
+    summ = json.loads(res.stdout)["summary"]
+    assert summ["b_initial"] == [1, 1, 1, 1]
+    assert summ["b_final"] == json.loads((swap_run / "weights.json").read_text())["final"]
 
 
 def test_export_csv_has_a_row_per_robot_per_episode(swap_run, tmp_path):

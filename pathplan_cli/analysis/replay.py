@@ -20,6 +20,12 @@ from pathplan_cli.runlog import LogData
 SPARKS = "▁▂▃▄▅▆▇█"
 
 
+def final_weights(log: LogData) -> list[float]:
+    """The last logged weights, every column: b1..b3, then a team's interaction weights present."""
+    extra = dict(zip(("rep", "att"), log.interaction_b_after[-1].tolist(), strict=True))
+    return [*log.b_after[-1].tolist(), *(extra[name] for name, _ in log.experiment.objective.interaction_terms())]
+
+
 def summary(log: LogData, window: int = 10_000, points: int = 40) -> dict:
     """The run at a glance (JSON-ready).
 
@@ -27,8 +33,8 @@ def summary(log: LogData, window: int = 10_000, points: int = 40) -> dict:
     ``window`` [episodes] actually used (at most ``len // 10``); ``first_window_R``
     and ``last_window_R``: mean R over the first and last window; ``curve``: mean R
     over ``<= points`` equal windows (for :func:`sparkline`), ``curve_window`` their
-    size; ``b_initial``, ``b_final``; arrival and collision rates over the last
-    window; ``files`` and ``notes`` from the reader.
+    size; ``b_initial``, ``b_final`` (every weight: b1..b3, then a team's b_rep, b_att); arrival
+    and collision rates over the last window; ``files`` and ``notes`` from the reader.
     """
     n = len(log)
     out: dict = {
@@ -36,7 +42,7 @@ def summary(log: LogData, window: int = 10_000, points: int = 40) -> dict:
         "files": [str(p) for p in log.files],
         "notes": list(log.notes),
         "wall_duration": log.wall_duration,
-        "b_initial": list(log.experiment.objective.weights),
+        "b_initial": list(log.experiment.objective.initial_weights()),
         "world": log.world.name,
         "experiment": log.experiment.name,
     }
@@ -67,7 +73,7 @@ def summary(log: LogData, window: int = 10_000, points: int = 40) -> dict:
         last_window_R=float(log.R[last].mean()),
         curve=[float(v) for v in curve],
         curve_window=cw,
-        b_final=[float(v) for v in log.b_after[-1]],
+        b_final=final_weights(log),
         last_window_arrival_rate=float(log.arrived[last].mean()),
         last_window_collision_rate=float((log.n_collisions[last] > 0).mean()),
         episodes_per_second=(n / log.wall_duration) if log.wall_duration else None,

@@ -61,21 +61,15 @@ def plot_team_episode(world: World, episode, path_png: str | Path, title: str = 
     return path_png
 
 
-def learned_weights(log) -> np.ndarray:
-    """A team run's last logged weights, every column: b1..b3, then the interaction weights present."""
-    extra = dict(zip(("rep", "att"), log.interaction_b_after[-1].tolist(), strict=True))
-    b = [*log.b_after[-1].tolist(), *(extra[name] for name, _ in log.experiment.objective.interaction_terms())]
-    return np.array(b, dtype=float)
-
-
 def plot_team_paths(log, out_dir: str | Path) -> list[Path]:
     """Figs. 5-6 of a team run: the deterministic team paths at the initial and the learned weights
     (per-robot weights: every robot's row, from the run's ``weights.json``; the log holds robot 0's)."""
+    from pathplan_cli.analysis.replay import final_weights
     from pathplan_cli.core.team import TeamScene, team_rollout
 
     e = log.experiment
     team = TeamScene.build(log.world, e)
-    learned = learned_weights(log)
+    learned = np.array(final_weights(log), dtype=float)
     if team.per_robot:
         path = Path(out_dir) / "weights.json"
         try:
