@@ -20,12 +20,6 @@ from pathplan_cli.runlog import LogData
 SPARKS = "▁▂▃▄▅▆▇█"
 
 
-def final_weights(log: LogData) -> list[float]:
-    """The last logged weights, every column: b1..b3, then a team's interaction weights present."""
-    extra = dict(zip(("rep", "att"), log.interaction_b_after[-1].tolist(), strict=True))
-    return [*log.b_after[-1].tolist(), *(extra[name] for name, _ in log.experiment.objective.interaction_terms())]
-
-
 def summary(log: LogData, window: int = 10_000, points: int = 40) -> dict:
     """The run at a glance (JSON-ready).
 
@@ -73,7 +67,7 @@ def summary(log: LogData, window: int = 10_000, points: int = 40) -> dict:
         last_window_R=float(log.R[last].mean()),
         curve=[float(v) for v in curve],
         curve_window=cw,
-        b_final=final_weights(log),
+        b_final=log.final_weights(),
         last_window_arrival_rate=float(log.arrived[last].mean()),
         last_window_collision_rate=float((log.n_collisions[last] > 0).mean()),
         episodes_per_second=(n / log.wall_duration) if log.wall_duration else None,

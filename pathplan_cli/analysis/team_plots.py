@@ -64,12 +64,11 @@ def plot_team_episode(world: World, episode, path_png: str | Path, title: str = 
 def plot_team_paths(log, out_dir: str | Path) -> list[Path]:
     """Figs. 5-6 of a team run: the deterministic team paths at the initial and the learned weights
     (per-robot weights: every robot's row, from the run's ``weights.json``; the log holds robot 0's)."""
-    from pathplan_cli.analysis.replay import final_weights
     from pathplan_cli.core.team import TeamScene, team_rollout
 
     e = log.experiment
     team = TeamScene.build(log.world, e)
-    learned = np.array(final_weights(log), dtype=float)
+    learned = np.array(log.final_weights(), dtype=float)
     if team.per_robot:
         path = Path(out_dir) / "weights.json"
         try:

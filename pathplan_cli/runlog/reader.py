@@ -70,6 +70,11 @@ class LogData:
     def episodes(self) -> int:
         return len(self.index)
 
+    def final_weights(self) -> list[float]:
+        """The last logged weights, every column: b1..b3, then a team's interaction weights present."""
+        extra = dict(zip(("rep", "att"), self.interaction_b_after[-1].tolist(), strict=True))
+        return [*self.b_after[-1].tolist(), *(extra[name] for name, _ in self.experiment.objective.interaction_terms())]
+
     def episode(self, k: int) -> dict:
         """Episode ``k`` in full, in the shape of ``EpisodeBatch.episode``; PathplanError if absent."""
         pos = int(np.searchsorted(self.index, k))
