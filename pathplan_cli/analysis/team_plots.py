@@ -61,16 +61,6 @@ def plot_team_episode(world: World, episode, path_png: str | Path, title: str = 
     return path_png
 
 
-def learned_weights(log) -> np.ndarray:
-    """A team run's last logged weights, every column (the log's table holds b1..b3; the
-    interaction columns are in the last episode's message)."""
-    b = list(log.b_after[-1])
-    last = log.episode(int(log.index[-1]))
-    extra = dict(zip(("rep", "att"), last.get("interaction_b_after", [0.0, 0.0]), strict=True))
-    b += [extra[name] for name, _ in log.experiment.objective.interaction_terms()]
-    return np.array(b, dtype=float)
-
-
 def plot_team_paths(log, out_dir: str | Path) -> list[Path]:
     """Figs. 5-6 of a team run: the deterministic team paths at the initial and the learned weights
     (per-robot weights: every robot's row, from the run's ``weights.json``; the log holds robot 0's)."""
@@ -78,7 +68,7 @@ def plot_team_paths(log, out_dir: str | Path) -> list[Path]:
 
     e = log.experiment
     team = TeamScene.build(log.world, e)
-    learned = learned_weights(log)
+    learned = np.array(log.final_weights(), dtype=float)
     if team.per_robot:
         path = Path(out_dir) / "weights.json"
         try:

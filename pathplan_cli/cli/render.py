@@ -62,12 +62,11 @@ def worlds_tables(worlds: Iterable[tuple[str, Any]], experiments: Iterable[tuple
 def episode_table(title: str, ep: Mapping[str, Any], before: Rows = (), after: Rows = ()) -> Table:
     """One episode's outcome (``plan``, ``replay --episode``).
 
-    ``ep``: ``arrived``, ``arrival_time``, ``velocities``, ``collision_steps``,
+    ``ep``: ``arrived``, ``arrival_time``, ``trajectory``, ``collision_steps``,
     ``min_clearance``, ``R``, ``R_time``, ``R_dist``; ``before``/``after``: extra rows.
     """
-    arrived = (
-        f"yes, at t = {ep['arrival_time']}" if ep["arrived"] else f"no (timeout after {len(ep['velocities'])} steps)"
-    )
+    steps = len(ep["trajectory"]) - 1
+    arrived = f"yes, at t = {ep['arrival_time']}" if ep["arrived"] else f"no (timeout after {steps} steps)"
     rows = [
         *before,
         ("arrived", arrived),
@@ -77,6 +76,41 @@ def episode_table(title: str, ep: Mapping[str, Any], before: Rows = (), after: R
         *after,
     ]
     return _pairs(title, rows)
+
+
+def _path(trajectory: Sequence[Sequence[float]]) -> tuple[str, str]:
+    return ("path", " ".join(pt(p) for p in trajectory))
+
+
+def _pairs_text(collision_pairs: Iterable[Mapping[str, Any]]) -> str:
+    return ", ".join(f"{'-'.join(c['robots'])} at t = {c['step']}" for c in collision_pairs) or "none"
+
+
+def _team_R(doc: Mapping[str, Any], combine: str) -> tuple[str, str]:
+    return (team_R(combine), f"{doc['R']:.3f}  (R_time {doc['R_time']:.3f}, R_dist {doc['R_dist']:.3f})")
+
+
+def logged_episode_tables(
+    k: int, ep: Mapping[str, Any], interaction: Sequence[str] = (), combine: str = "mean"
+) -> list[Table]:
+    """``replay --episode``: a logged episode (``LogData.episode``); a team's, every robot's table and
+    the team's. ``interaction``: the names (``rep``, ``att``) of the run's interaction terms;
+    ``combine``: the experiment's ``reward.team``."""
+    b = ("b before -> after", f"{vec(np.round(ep['b_before'], 5))} -> {vec(np.round(ep['b_after'], 5))}")
+    if "robots" not in ep:
+        return [episode_table(f"episode {k}", ep, after=[b, _path(ep["trajectory"])])]
+    tables = [episode_table(f"episode {k}, robot {r['name']}", r, after=[_path(r["trajectory"])]) for r in ep["robots"]]
+    arrived = sum(r["arrived"] for r in ep["robots"])
+    extra = dict(zip(("rep", "att"), ep["interaction_b_after"], strict=True))
+    rows = [
+        ("all arrived", "yes" if ep["arrived"] else f"no ({arrived} of {len(ep['robots'])})"),
+        ("robot-robot collisions", _pairs_text(ep["collision_pairs"])),
+        ("min inter-robot distance", fmt(ep["min_inter_robot_distance"])),
+        _team_R(ep, combine),
+        ("b1..b3 before -> after", b[1]),
+        *((f"b_{name} after", f"{extra[name]:g}") for name in interaction),
+    ]
+    return [*tables, _pairs(f"episode {k}, the team", rows)]
 
 
 STEP_COLUMNS = ("t", "r_t-1", "v_t-1", "E_goal", "E_smth", "E_clsn", "E_v", "alt v", "alt E_v", "pi(v_t-1)")
@@ -253,7 +287,7 @@ def team_table(title: str, doc: Mapping[str, Any], combine: str, before: Rows = 
         rows.append(
             (f"robot {r['name']}", f"{arrived}; {hits}; min clearance {fmt(r['min_clearance'])}; R {r['R']:.3f}")
         )
-    pairs = ", ".join(f"{'-'.join(c['robots'])} at t = {c['step']}" for c in doc["collision_pairs"]) or "none"
+    pairs = _pairs_text(doc["collision_pairs"])
     rows += [
         (
             "all arrived",
@@ -263,10 +297,7 @@ def team_table(title: str, doc: Mapping[str, Any], combine: str, before: Rows = 
         ),  # fmt: skip
         ("robot-robot collisions", pairs),
         ("min inter-robot distance", fmt(doc["min_inter_robot_distance"])),
-        (
-            team_R(combine),
-            f"{doc['R']:.3f}  (R_time {doc['R_time']:.3f}, R_dist {doc['R_dist']:.3f})",
-        ),
+        _team_R(doc, combine),
         *after,
     ]
     return _pairs(title, rows)

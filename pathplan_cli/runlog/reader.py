@@ -34,7 +34,8 @@ class LogData:
 
     index, steps, arrived, arrival_time (-1 on timeout), n_collisions: (n,) ints/bools;
     min_clearance [world units], R, R_time, R_dist: (n,) floats; b_before, b_after,
-    eligibility: (n, 3) in the order (goal, smth, clsn). files: the MCAP files read;
+    eligibility: (n, 3) in the order (goal, smth, clsn); interaction_b_before, interaction_b_after:
+    (n, 2), a team's (b_rep, b_att), 0 where the term is absent. files: the MCAP files read;
     notes: what the reader had to recover or skip (empty for a clean log);
     wall_duration: seconds of writing, summed over files (None if unknown).
     """
@@ -56,6 +57,8 @@ class LogData:
     b_before: np.ndarray
     b_after: np.ndarray
     eligibility: np.ndarray
+    interaction_b_before: np.ndarray
+    interaction_b_after: np.ndarray
     notes: list[str] = field(default_factory=list)
     wall_duration: float | None = None
     progress: list[dict] = field(default_factory=list)
@@ -69,6 +72,11 @@ class LogData:
     @property
     def episodes(self) -> int:
         return len(self.index)
+
+    def final_weights(self) -> list[float]:
+        """The last logged weights, every column: b1..b3, then a team's interaction weights present."""
+        extra = dict(zip(("rep", "att"), self.interaction_b_after[-1].tolist(), strict=True))
+        return [*self.b_after[-1].tolist(), *(extra[name] for name, _ in self.experiment.objective.interaction_terms())]
 
     def episode(self, k: int) -> dict:
         """Episode ``k`` in full, in the shape of ``EpisodeBatch.episode``; PathplanError if absent."""
