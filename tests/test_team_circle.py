@@ -11,7 +11,7 @@ from runs_helpers import invoke
 
 from pathplan_cli.config import load_experiment, load_world
 from pathplan_cli.core.team import TeamScene
-from pathplan_cli.fast import TeamRunner
+from pathplan_cli.fast import ChunkRunner
 from pathplan_cli.learn.runner import runner_for
 
 
@@ -30,7 +30,7 @@ def test_every_goal_is_the_start_of_the_robot_opposite():
 def test_team_circle_plans_on_the_compiled_loop():
     e = load_experiment("team")
     runner, note = runner_for(TeamScene.build(load_world("team_circle"), e), e)
-    assert note is None and isinstance(runner, TeamRunner)
+    assert note is None and isinstance(runner, ChunkRunner)
 
 
 def test_the_deterministic_team_does_what_the_header_says():

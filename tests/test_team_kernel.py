@@ -1,4 +1,4 @@
-"""The compiled team loop (pathplan_cli/fast/team.py) against the NumPy reference (learn/team.py),
+"""The compiled loop (pathplan_cli/fast/loop.py) on teams against the NumPy reference (learn/reinforce.py),
 step for step, with learning; and a team of one against the one-robot kernel, bit for bit."""
 
 from __future__ import annotations
