@@ -66,7 +66,7 @@ def test_steps_table_marks_colliding_moves():
 
 def test_bench_rounds_the_load_average():
     loop = {"world": "fig1", "K": 709, "mean_steps": 21.0, "repeats": 5, "episodes": 20000, "episodes_per_s": 1e4,
-            "us_per_step": 2.0, "ns_per_candidate_step": 3.0, "projected_s_1e6": 50.0, "load_avg": 6.80029296875}  # fmt: skip
+            "us_per_step": 2.0, "ns_per_candidate_step": 3.0, "projected_s_1e6": 50.0, "load_avg": 6.80029296875, "robots": 1}  # fmt: skip
     out = text(render.bench_table(loop, None, 2))
     assert "load average at start: 6.80; 2 cores" in out and "6.8002" not in out
     assert "load average at start: unknown" in text(render.bench_table({**loop, "load_avg": None}, None, 2))

@@ -324,7 +324,7 @@ def test_a_teams_held_out_metrics_are_what_evaluate_reports(team, tmp_path):
     (tmp_path / "tuned.yaml").write_text(config.dump(config.parse(config.Experiment, data, "tuned")))
     out = invoke("evaluate", SWAP, "-e", tmp_path / "tuned.yaml", "-n", 300, "--seed", res.spec.held_seed, "--json")
     assert out.exit_code == 0, out.output
-    ev = json.loads(out.output)["initial"]
+    ev = json.loads(out.output)  # one weight vector: flat (docs/cli.md, evaluate --json)
     assert ev["weights"] == b
     assert ev["stochastic"] == doc["holdout"]["per_world"]["team_swap"]["team"]
     assert ev["stochastic"]["R"] == doc["holdout"]["R"]

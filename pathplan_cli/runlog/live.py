@@ -154,7 +154,7 @@ class LiveServer:
         n = batch.n
         i = n - 1
         info = {"episode": int(batch.index[i]), "R": f"{batch.R[i]:.4g}", "arrived": bool(batch.arrived[i])}
-        path = path_scene(batch.positions[i, : batch.steps[i] + 1], batch.collision_steps(i), t, info)
+        path = path_scene(batch, i, t, info)
         self.ch_path.log(path.SerializeToString(), log_time=t)
         elapsed = max(now - self.t_start, 1e-9)
         progress = {

@@ -116,57 +116,33 @@ def world_scene(world: World, timestamp_ns: int = 0) -> SceneUpdate:
     return up
 
 
-def path_scene(
-    positions: np.ndarray, collision_steps: list[int], timestamp_ns: int, info: dict[str, Any]
-) -> SceneUpdate:
-    """``/path``: one entity ``path`` (replaced each time): the line ``r_0 .. r_N`` and a
-    red sphere at ``r_t`` for every collision at time ``t``. ``positions``: (N+1, 2)."""
-    up = SceneUpdate()
-    e = up.entities.add(id="path", frame_id=FRAME)
-    e.timestamp.FromNanoseconds(timestamp_ns)
-    for k, v in info.items():
-        e.metadata.append(KeyValuePair(key=k, value=str(v)))
-    e.lines.add(
-        type=LinePrimitive.LINE_STRIP,
-        pose=_pose(),
-        thickness=2,
-        scale_invariant=True,
-        points=[_pt(x, y, 0.3) for x, y in positions.tolist()],
-        color=_color(0.1, 0.3, 0.9),
-    )
-    for t in collision_steps:
-        x, y = positions[t]
-        e.spheres.add(
-            pose=_pose(float(x), float(y), 0.5), size=Vector3(x=2.5, y=2.5, z=2.5), color=_color(0.9, 0.0, 0.0)
-        )
-    return up
-
-
 TEAM_COLOURS = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16),
                 (0.58, 0.4, 0.74), (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5))  # fmt: skip
 """Robot ``i``'s colour in ``/path`` (matplotlib's tab10, as in the figures)."""
 
 
-def team_path_scene(
-    paths: list[np.ndarray], collision_steps: list[list[int]], timestamp_ns: int, info: dict[str, Any]
-) -> SceneUpdate:
-    """``/path`` of a team: the one entity ``path`` with a line per robot in its colour and a red
-    sphere at every obstacle collision, as :func:`path_scene` draws one robot."""
+def path_scene(batch, i: int, timestamp_ns: int, info: dict[str, Any]) -> SceneUpdate:
+    """``/path`` of episode row ``i`` of ``batch`` (an ``EpisodeBatch``): one entity ``path``
+    (replaced each time) with every robot's line ``r_0 .. r_N`` (a robot alone in blue, a team's
+    robots in their colours) and a red sphere at ``r_t`` for every obstacle collision at time ``t``."""
     up = SceneUpdate()
     e = up.entities.add(id="path", frame_id=FRAME)
     e.timestamp.FromNanoseconds(timestamp_ns)
     for k, v in info.items():
         e.metadata.append(KeyValuePair(key=k, value=str(v)))
-    for r, (positions, steps) in enumerate(zip(paths, collision_steps, strict=True)):
+    colours = ((0.1, 0.3, 0.9),) if batch.robots == 1 else TEAM_COLOURS
+    for r in range(batch.robots):
+        n = int(batch.robot_steps[i, r])
+        positions = batch.robot_positions[i, r, : n + 1]
         e.lines.add(
             type=LinePrimitive.LINE_STRIP,
             pose=_pose(),
             thickness=2,
             scale_invariant=True,
             points=[_pt(x, y, 0.3) for x, y in positions.tolist()],
-            color=_color(*TEAM_COLOURS[r % len(TEAM_COLOURS)]),
+            color=_color(*colours[r % len(colours)]),
         )
-        for t in steps:
+        for t in (np.flatnonzero(batch.robot_collided[i, r, :n]) + 1).tolist():
             x, y = positions[t]
             e.spheres.add(
                 pose=_pose(float(x), float(y), 0.5), size=Vector3(x=2.5, y=2.5, z=2.5), color=_color(0.9, 0.0, 0.0)

@@ -44,7 +44,7 @@ from pathplan_cli.runlog.files import (
     log_time,
     next_seq,
 )
-from pathplan_cli.runlog.scenes import path_scene, team_path_scene, world_scene
+from pathplan_cli.runlog.scenes import path_scene, world_scene
 
 
 def _config_json(world: World, experiment: Experiment, first_episode: int | None) -> dict[str, Any]:
@@ -358,14 +358,9 @@ class RunLog:
         }
 
     def _path_update(self, batch: EpisodeBatch, i: int) -> bytes:
-        """``/path`` of episode ``i`` (stamped at its ``log_time``), serialized."""
-        t, info = log_time(batch.index[i]), self._path_info(batch, i)
-        if isinstance(batch, TeamBatch):  # every robot's path, one colour each
-            paths = [batch.robot_positions[i, r, : int(batch.robot_steps[i, r]) + 1] for r in range(batch.robots)]
-            coll = [(np.flatnonzero(batch.robot_collided[i, r]) + 1).tolist() for r in range(batch.robots)]
-            return team_path_scene(paths, coll, t, info).SerializeToString()
-        n = int(batch.steps[i])
-        return path_scene(batch.positions[i, : n + 1], batch.collision_steps(i), t, info).SerializeToString()
+        """``/path`` of episode ``i`` (stamped at its ``log_time``), serialized: every robot's path."""
+        t = log_time(batch.index[i])
+        return path_scene(batch, i, t, self._path_info(batch, i)).SerializeToString()
 
     def _write_path(self, batch: EpisodeBatch, i: int) -> None:
         t = log_time(batch.index[i])
