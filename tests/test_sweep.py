@@ -17,7 +17,7 @@ from pathplan_cli.cli.app import app
 from pathplan_cli.config import load_sweep
 from pathplan_cli.runs import training
 from pathplan_cli.runs.executors import InProcess, LocalPool, RayExecutor, ray_available
-from pathplan_cli.runs.sweep import prepare, run_sweep
+from pathplan_cli.runs.sweep import run_sweep
 
 runner = CliRunner()
 
@@ -93,8 +93,9 @@ def test_an_interrupted_sweep_resumes_and_a_finished_run_is_skipped(spec, tmp_pa
 def test_a_failing_run_is_reported_and_the_others_finish(spec, tmp_path):
     sw = load_sweep(spec)
     out = tmp_path / "out"
-    prepare(sw, out)
-    (out / sw.points[2].name / "checkpoint.json").write_text("{broken")  # as a full disk might leave it
+    p = sw.points[2]
+    training.start(p.world, p.experiment, out / p.name)
+    (out / p.name / "checkpoint.json").write_text("{broken")  # as a full disk might leave it
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "2", "-q"])
     assert res.exit_code == 2, res.output
     assert "1 of 4 runs failed" in res.output

@@ -67,6 +67,9 @@ def sweep(
     ] = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Summary tables only, no figures.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="Run even if the sweep's logs may not fit the disk or it takes over a day.")
+    ] = False,
 ) -> None:
     """Run every point of a sweep spec (worlds x grid), resumably; write summary.csv, summary.md and figures."""
     from pathplan_cli.config import load_sweep
@@ -86,7 +89,8 @@ def sweep(
         ex = InProcess() if workers == 1 else LocalPool(workers)
     sw = load_sweep(spec)  # every error in the spec, its worlds and its runs: before any run starts
     out_dir = out_dir or Path("runs") / f"sweep-{sw.spec.name}"
-    err.print(f"{len(sw.points)} runs into {out_dir} on {ex.name} ({ex.workers} workers)", highlight=False)
+    workers_text = f"{ex.workers} workers" if ex.workers else "the cluster's CPUs"
+    err.print(f"{len(sw.points)} runs into {out_dir} on {ex.name} ({workers_text})", highlight=False)
     progress = _progress(quiet)
     task = progress.add_task("sweep", total=None, runs="-", rate="-", failed="")
 
@@ -100,7 +104,16 @@ def sweep(
 
     with StopFlag() as stop:
         try:
-            result = run_sweep(sw, out_dir, ex, on_progress=on_progress, should_stop=stop, plots=not no_plots)
+            result = run_sweep(
+                sw,
+                out_dir,
+                ex,
+                on_progress=on_progress,
+                should_stop=stop,
+                plots=not no_plots,
+                force=force,
+                on_estimate=lambda est: err.print(f"left to run: {est.text()}", highlight=False),
+            )
         finally:
             progress.stop()
     out.print(_table(result))

@@ -72,6 +72,16 @@ MAX_EPISODES = 1_000_000_000
 """``learning.episodes`` (and ``baseline``): about 15 h at the compiled loop's
 rate; the per-episode log of 10^9 episodes is already hundreds of GB."""
 
+MAX_EVALUATE_EPISODES = 100_000_000
+"""``evaluate -n``: stochastic episodes per weight vector, about 1.5 h each at the
+compiled loop's rate (``evaluate`` has no progress bar); its statistics are
+accumulated chunk by chunk, so memory does not grow with ``n``."""
+
+MAX_SWEEP_RUNS = 10_000
+"""Runs of one sweep (worlds x the combinations of ``grid`` and ``zip``), counted
+before any is built: every run's experiment is validated (about 1 ms each) and
+gets a run directory and a log of its own (at least ~70 kB)."""
+
 MAX_BATCH_STEPS = 10_000_000
 """``learning.batch * max_steps``: one batch's episodes are held in memory
 (about 41 bytes per step, so at most ~400 MB)."""

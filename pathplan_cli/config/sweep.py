@@ -18,6 +18,7 @@ from __future__ import annotations
 import difflib
 import glob
 import itertools
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +27,7 @@ from typing import Annotated, Any
 from pydantic import BaseModel, Field
 
 from pathplan_cli.config.experiment import Experiment
+from pathplan_cli.config.limits import MAX_SWEEP_RUNS
 from pathplan_cli.config.load import load_experiment, load_world, parse, read_yaml
 from pathplan_cli.config.models import World, _Strict
 from pathplan_cli.errors import PathplanError
@@ -95,8 +97,8 @@ def _check_key(key: str, source: str) -> None:
             model = ann
 
 
-def _worlds(spec: SweepSpec, base: Path, source: str) -> list[tuple[str, World]]:
-    """Every world the spec names, loaded and validated; globs must match something."""
+def _world_files(spec: SweepSpec, base: Path, source: str) -> list[str]:
+    """Every world file the spec names, one per run name; globs must match something."""
     files: list[str] = []
     for entry in spec.worlds:
         if glob.has_magic(entry):
@@ -107,17 +109,23 @@ def _worlds(spec: SweepSpec, base: Path, source: str) -> list[tuple[str, World]]
         else:
             local = base / entry
             files.append(str(local) if local.exists() else entry)
-    out, seen = [], {}
+    seen: dict[str, str] = {}
     for f in files:
         stem = Path(f).stem
         if stem in seen and seen[stem] != f:
             raise PathplanError(f"{source}: two worlds named {stem!r} ({seen[stem]}, {f}); run names must differ")
-        if stem not in seen:
-            seen[stem] = f
-            try:
-                out.append((f, load_world(f)))  # a world that fails validation stops here
-            except PathplanError as err:
-                raise PathplanError(f"{source}: `worlds`: {err}") from None
+        seen.setdefault(stem, f)
+    return list(seen.values())
+
+
+def _worlds(files: list[str], source: str) -> list[tuple[str, World]]:
+    """The worlds loaded and validated."""
+    out = []
+    for f in files:
+        try:
+            out.append((f, load_world(f)))  # a world that fails validation stops here
+        except PathplanError as err:
+            raise PathplanError(f"{source}: `worlds`: {err}") from None
     return out
 
 
@@ -131,8 +139,9 @@ def _experiment(spec: SweepSpec, base: Path, source: str) -> Experiment:
         raise PathplanError(f"{source}: `experiment`: {err}") from None
 
 
-def _combinations(spec: SweepSpec, source: str) -> tuple[list[str], list[dict[str, Any]]]:
-    """The swept keys and every combination of their values (grid product x zip groups)."""
+def _combinations(spec: SweepSpec, source: str, worlds: int) -> tuple[list[str], list[dict[str, Any]]]:
+    """The swept keys and every combination of their values (grid product x zip groups), counted
+    first: ``worlds`` x the combinations must be at most :data:`MAX_SWEEP_RUNS` before any is built."""
     axes: list[list[dict[str, Any]]] = [[{k: v} for v in vals] for k, vals in spec.grid.items()]
     keys = list(spec.grid)
     for i, group in enumerate(spec.zip):
@@ -153,7 +162,18 @@ def _combinations(spec: SweepSpec, source: str) -> tuple[list[str], list[dict[st
         )
     for k in keys:
         _check_key(k, source)
+    _check_runs(math.prod(len(a) for a in axes), worlds, source)
     return keys, [dict(kv for d in combo for kv in d.items()) for combo in itertools.product(*axes)]
+
+
+def _check_runs(combinations: int, worlds: int, source: str) -> None:
+    """The runs of a sweep (worlds x combinations) are at most :data:`MAX_SWEEP_RUNS`."""
+    runs = combinations * worlds
+    if runs > MAX_SWEEP_RUNS:
+        raise PathplanError(
+            f"{source}: {worlds:,} world(s) x {combinations:,} combinations of `grid` and `zip` = {runs:,} runs, "
+            f"more than the limit of {MAX_SWEEP_RUNS:,} runs of one sweep; sweep fewer values"
+        )
 
 
 def _with(exp: Experiment, params: dict[str, Any], episodes: int | None, where: str) -> Experiment:
@@ -191,13 +211,14 @@ def load_sweep(path: str | Path) -> Sweep:
     source = str(path)
     spec = parse(SweepSpec, read_yaml(path), source)
     base = path.parent
-    keys, combos = _combinations(spec, source)
+    files = _world_files(spec, base, source)
+    keys, combos = _combinations(spec, source, len(files))
     exp = _experiment(spec, base, source)
-    worlds = _worlds(spec, base, source)
+    worlds = _worlds(files, source)
     points = []
     for f, world in worlds:
         for params in combos:
-            where = f"{source}: the run {_fmt(list(params.values()))}"
+            where = f"{source}: the run {run_name(f, params, keys)}"
             e = _with(exp, params, spec.episodes, where)
             points.append(Point(run_name(f, params, keys), f, world, params, e))
     names = [p.name for p in points]

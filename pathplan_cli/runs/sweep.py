@@ -29,12 +29,17 @@ from pathplan_cli.config import dump
 from pathplan_cli.config.sweep import Point, Sweep
 from pathplan_cli.core.team import one_robot
 from pathplan_cli.errors import PathplanError
+from pathplan_cli.runs import estimate, training
 from pathplan_cli.runs import rundir as runs
-from pathplan_cli.runs import training
+from pathplan_cli.runs.estimate import Estimate
 from pathplan_cli.runs.executors import InProcess, LocalPool
 from pathplan_cli.runs.training import RunSummary, train
 
 BEFORE = "before.json"
+PATH_EVERY = 1000
+"""A sweep's runs log a ``/path`` scene every that many episodes (``train``'s default)."""
+MAX_PROBES = 8
+"""Kinds of run (:func:`_kind`) a sweep's estimate probes, about a second each."""
 
 
 @dataclass
@@ -77,11 +82,18 @@ def _score_initial(run_dir: Path, episodes: int) -> None:
     runs.write_atomic(run_dir / BEFORE, json.dumps(ev, indent=2))
 
 
-def run_job(job: tuple[str, int], report: Callable[[int, int], None], stop: Callable[[], bool]) -> dict[str, Any]:
-    """One run of a sweep, in whatever process the executor chose; never raises."""
-    run_dir, before_episodes = Path(job[0]), job[1]
+def run_job(job: tuple, report: Callable[[int, int], None], stop: Callable[[], bool]) -> dict[str, Any]:
+    """One run of a sweep, in whatever process the executor chose; never raises.
+
+    ``job``: (run directory, episodes of ``before.json``, world, experiment, force); the
+    directory is made here, when the run starts, unless an earlier sweep made it."""
+    run_dir, before_episodes, world, experiment, force = Path(job[0]), *job[1:]
     try:
-        s = train(run_dir, on_progress=lambda st, total, rate, rbar: report(st.episode, total), should_stop=stop)
+        if not (run_dir / "experiment.yaml").exists():
+            training.start(world, experiment, run_dir)
+        s = train(
+            run_dir, force=force, on_progress=lambda st, total, rate, rbar: report(st.episode, total), should_stop=stop
+        )
         if s.finished and not (run_dir / BEFORE).exists():
             _score_initial(run_dir, before_episodes)
         return {"status": "done" if s.finished else "interrupted", "episodes": s.episodes, "error": ""}
@@ -95,8 +107,35 @@ def _same_inputs(run_dir: Path, p: Point) -> bool:
     return dump(world) == dump(p.world) and dump(exp) == dump(p.experiment)
 
 
-def prepare(sweep: Sweep, out: Path) -> list[Path]:
-    """The run directory of every point: existing ones checked against the spec, then new ones made."""
+def _kind(p: Point) -> str:
+    """What a probe of ``p`` measures: its world and experiment but for the seed and the episodes."""
+    exp = p.experiment.model_dump(mode="json")
+    exp["learning"].pop("seed")
+    exp["learning"].pop("episodes")
+    return json.dumps([p.world_file, exp], sort_keys=True)
+
+
+def estimate_sweep(sweep: Sweep, dirs: list[Path], workers: int) -> Estimate:
+    """The episodes still to run in every run of ``sweep``: their log and time, from one probe per
+    kind of run (:func:`_kind`, at most :data:`MAX_PROBES`; beyond, the costliest probe's rates)."""
+    probes: dict[str, Estimate] = {}
+    parts = []
+    for p, d in zip(sweep.points, dirs):
+        left = p.experiment.learning.episodes - _episodes(d)
+        if left <= 0:
+            continue
+        k = _kind(p)
+        if k not in probes and len(probes) < MAX_PROBES:
+            probes[k] = estimate.new_run(p.world, p.experiment, PATH_EVERY)
+        est = probes.get(k) or max(probes.values(), key=lambda e: e.log_bytes / max(e.episodes, 1))
+        parts.append(est.scaled(left))
+    return estimate.together(parts, workers)
+
+
+def prepare(sweep: Sweep, out: Path, workers: int = 1, force: bool = False) -> tuple[list[Path], Estimate]:
+    """The run directory of every point, existing ones checked against the spec, and the estimate
+    of what is left, checked as ``learn`` checks a run's; then ``out`` and its ``sweep.yaml``.
+    A run's own directory is made when the run starts (:func:`run_job`)."""
     for p in sweep.points:
         one_robot(p.world, p.experiment, f"sweep ({p.world_file})")
     dirs = [out / p.name for p in sweep.points]
@@ -105,13 +144,13 @@ def prepare(sweep: Sweep, out: Path) -> list[Path]:
             raise PathplanError(
                 f"{d}: holds a run with other inputs than {sweep.source} gives it; use another --out, or delete it"
             )
+    est = estimate_sweep(sweep, dirs, workers)
+    disk = next(q for q in [out, *out.parents] if q.exists())
+    estimate.check(est, disk, force, what=f"the sweep ({len(dirs):,} runs)", lower="the runs or their episodes")
     out.mkdir(parents=True, exist_ok=True)
     if not (out / "sweep.yaml").exists():
         shutil.copyfile(sweep.source, out / "sweep.yaml")
-    for d, p in zip(dirs, sweep.points):
-        if not (d / "experiment.yaml").exists():
-            training.start(p.world, p.experiment, d)
-    return dirs
+    return dirs, est
 
 
 def _done(run_dir: Path, total: int) -> bool:
@@ -136,10 +175,18 @@ def run_sweep(
     on_progress: Callable[[Progress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     plots: bool = True,
+    force: bool = False,
+    on_estimate: Callable[[Estimate], None] | None = None,
 ) -> SweepResult:
-    """Run (or finish) every point of ``sweep`` under ``out``, then write the summary and figures."""
+    """Run (or finish) every point of ``sweep`` under ``out``, then write the summary and figures.
+
+    Nothing is made before the estimate of the whole sweep passed (``force``: run anyway);
+    ``on_estimate`` gets it."""
     out = out.resolve()
-    dirs = prepare(sweep, out)
+    ex = executor if executor is not None else LocalPool()
+    dirs, est = prepare(sweep, out, ex.workers or 1, force)
+    if on_estimate is not None:
+        on_estimate(est)
     totals = [p.experiment.learning.episodes for p in sweep.points]
     records = [
         sweep_report.RunRecord(p.name, Path(p.world_file).stem, p.params, d, "pending")
@@ -177,8 +224,7 @@ def run_sweep(
         tell()
 
     tell()
-    ex = executor if executor is not None else LocalPool()
-    jobs = [(str(dirs[k]), sweep.spec.window) for k in todo]
+    jobs = [(str(dirs[k]), sweep.spec.window, sweep.points[k].world, sweep.points[k].experiment, force) for k in todo]
     try:
         ex.run(run_job, jobs, progress, finished, should_stop or (lambda: False))
     finally:
