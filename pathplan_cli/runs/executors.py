@@ -15,6 +15,9 @@ import multiprocessing as mp
 import os
 import queue as queue_mod
 import signal
+import socket
+import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
@@ -58,9 +61,21 @@ class InProcess:
 _channel: tuple[Any, Any] | None = None  # (progress queue, stop event) in a pool worker
 
 
-def _init_worker(progress: Any, stop: Any) -> None:
+ORPHAN_POLL = 0.5
+"""Seconds between a pool worker's looks at whether its parent is still alive."""
+
+
+def _watch_parent(parent: int) -> None:
+    """End this process once ``parent`` is gone (a killed driver), instead of waiting on its pipe for ever."""
+    while os.getppid() == parent:
+        time.sleep(ORPHAN_POLL)
+    os._exit(1)  # a run in progress resumes from its checkpoint, as after kill -9
+
+
+def _init_worker(progress: Any, stop: Any, parent: int) -> None:
     global _channel
     _quiet_sigint()
+    threading.Thread(target=_watch_parent, args=(parent,), name="pathplan-orphan-watch", daemon=True).start()
     _channel = (progress, stop)
 
 
@@ -93,7 +108,9 @@ class LocalPool:
         ctx = mp.get_context("spawn")
         progress, stop = ctx.Queue(), ctx.Event()
         n = min(self.workers, len(jobs))
-        with ProcessPoolExecutor(n, mp_context=ctx, initializer=_init_worker, initargs=(progress, stop)) as pool:
+        with ProcessPoolExecutor(
+            n, mp_context=ctx, initializer=_init_worker, initargs=(progress, stop, os.getpid())
+        ) as pool:
             pending = {pool.submit(_pool_task, fn, i, job): i for i, job in enumerate(jobs)}
             try:
                 while pending:
@@ -158,6 +175,30 @@ def _ray_task(fn: JobFn, i: int, job: Any, board: Any) -> Any:
     return fn(job, report, lambda: stopped[0])
 
 
+CONNECT_SECONDS = 3.0
+"""How long ``--address`` may take to accept a TCP connection."""
+START_CLUSTER = (
+    "start a cluster with `ray start --head` on its head node (it prints the address to give), "
+    "or leave out --address to run on a local Ray"
+)
+
+
+def _check_reachable(address: str) -> None:
+    """PathplanError naming ``address`` unless something accepts a TCP connection there (Ray's GCS port):
+    Ray itself retries an unreachable address for tens of seconds, logging all the while."""
+    hostport = address.removeprefix("ray://")
+    if hostport == "auto":
+        return
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        raise PathplanError(f"--address {address}: expected HOST:PORT of a Ray cluster's head, e.g. 10.0.0.5:6379")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_SECONDS).close()
+    except OSError as err:
+        why = f"no answer within {CONNECT_SECONDS:g} s" if isinstance(err, TimeoutError) else err.strerror or str(err)
+        raise PathplanError(f"--address {address}: no Ray cluster answers there ({why}); {START_CLUSTER}") from None
+
+
 class RayExecutor:
     """Each job a Ray task: on a local Ray started here (``workers`` CPUs) or on the cluster at ``address``.
 
@@ -178,6 +219,16 @@ class RayExecutor:
             raise PathplanError(f"--workers: must be at least 1, got {workers}")
         self.address = address
         self.workers = workers or (None if address else os.cpu_count() or 1)
+        if address is not None:
+            _check_reachable(address)
+
+    def _init(self, ray: Any) -> None:
+        kw: dict[str, Any] = {"address": self.address} if self.address else {"num_cpus": self.workers}
+        try:
+            ray.init(**kw, include_dashboard=False, log_to_driver=False, configure_logging=False)
+        except (ConnectionError, RuntimeError, ValueError) as err:
+            where = f"the Ray cluster at --address {self.address}" if self.address else "a local Ray"
+            raise PathplanError(f"cannot start or join {where}: {err}; {START_CLUSTER}") from None
 
     def run(self, fn: JobFn, jobs: list, on_progress: OnProgress, on_done: OnDone, should_stop=_never) -> None:
         import ray
@@ -186,8 +237,7 @@ class RayExecutor:
             return
         started = not ray.is_initialized()
         if started:
-            kw: dict[str, Any] = {"address": self.address} if self.address else {"num_cpus": self.workers}
-            ray.init(**kw, include_dashboard=False, log_to_driver=False, configure_logging=False)
+            self._init(ray)
         limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         try:
             board = ray.remote(_Board).remote()
