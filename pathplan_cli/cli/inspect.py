@@ -26,6 +26,7 @@ from pathplan_cli.cli.options import (
     load,
 )
 from pathplan_cli.cli.outputs import ForceOpt, target
+from pathplan_cli.config.limits import MAX_EVALUATE_EPISODES
 from pathplan_cli.core.field import flat
 from pathplan_cli.errors import PathplanError
 
@@ -38,7 +39,14 @@ def evaluate(
         Path | None, typer.Option("--from", help="Evaluate a run's initial and learned weights.")
     ] = None,
     episodes: Annotated[
-        int, typer.Option("--episodes", "-n", min=2, help="Stochastic episodes per weight vector (>= 2).")
+        int,
+        typer.Option(
+            "--episodes",
+            "-n",
+            min=2,
+            max=MAX_EVALUATE_EPISODES,
+            help="Stochastic episodes per weight vector (2 to 10^8, docs/limits.md).",
+        ),
     ] = 10_000,
     seed: SeedOpt = None,
     temperature: TemperatureOpt = None,

@@ -83,7 +83,7 @@ def plan_team(w: World, e: Experiment, learned, deterministic: bool, as_json: bo
 def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as_json: bool) -> None:
     """The deterministic team path and the stochastic team's metrics at the initial (and learned) weights."""
     from pathplan_cli.learn.runner import runner_for
-    from pathplan_cli.learn.team_metrics import describe_team, team_episodes, team_stats
+    from pathplan_cli.learn.team_metrics import describe_team, team_summary
 
     team = team_scene(w, e)
     runner, note = runner_for(team, e)
@@ -102,7 +102,7 @@ def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as
     for name, b in columns.items():
         det = describe_team(checked(team, e, b, None))
         doc[name] = {"weights": b.tolist(), "deterministic": det,
-                     "stochastic": team_stats(team_episodes(team, e, b, episodes, seed, runner))}  # fmt: skip
+                     "stochastic": team_summary(team, e, b, episodes, seed, runner)}  # fmt: skip
     if as_json:
         emit_json(doc)
         return

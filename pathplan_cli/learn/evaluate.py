@@ -7,6 +7,8 @@ contract is the same (``n`` episodes read ``rng.random((n, max_steps))``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from pathplan_cli.config import Experiment
@@ -40,6 +42,53 @@ def deterministic(scene: Scene, experiment: Experiment, weights: np.ndarray) -> 
     return checked_rollout(scene, experiment, weights)
 
 
+class Moments:
+    """Count, mean and sum of squared deviations of the non-NaN values of a stream of arrays,
+    merged chunk by chunk (Chan et al.), so memory does not grow with the episodes."""
+
+    def __init__(self) -> None:
+        self.n, self.mean, self.m2 = 0, 0.0, 0.0
+
+    def add(self, x: np.ndarray) -> None:
+        x = np.asarray(x, float).ravel()
+        x = x[~np.isnan(x)]
+        if not len(x):
+            return
+        n, mean = len(x), float(x.mean())
+        m2 = float(((x - mean) ** 2).sum())
+        total = self.n + n
+        delta = mean - self.mean
+        self.mean += delta * n / total
+        self.m2 += m2 + delta * delta * self.n * n / total
+        self.n = total
+
+    @property
+    def sd(self) -> float:
+        """The sample standard deviation (``ddof=1``); 0 for fewer than two values."""
+        return float(np.sqrt(self.m2 / (self.n - 1))) if self.n > 1 else 0.0
+
+
+def run_frozen(
+    scene: Scene,
+    experiment: Experiment,
+    weights: np.ndarray,
+    episodes: int,
+    seed: int,
+    runner: ChunkRunner,
+    on_chunk: Callable[[EpisodeBatch, LearnerState], None],
+) -> None:
+    """``episodes`` stochastic episodes at fixed ``weights`` (``epsilon = 0``), ``on_chunk`` after each chunk."""
+    b = np.asarray(weights, float).copy()
+    if b.ndim == 1 and scene.n_cells > 1:
+        b = start_field(b, scene.cells)  # global weights on a field's scene: every cell the same
+    update = {"learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0})}
+    if b.ndim == 1:
+        update["objective"] = experiment.objective.model_copy(update={"weights": tuple(float(w) for w in b)})
+    frozen = experiment.model_copy(update=update)
+    state = LearnerState(b=b, rng=np.random.default_rng(seed), grad=np.zeros(b.shape))
+    run(scene, frozen, state, episodes, runner=runner, on_chunk=on_chunk)
+
+
 def episodes_at(
     scene: Scene,
     experiment: Experiment,
@@ -54,14 +103,6 @@ def episodes_at(
     collided), eligibility (n, 3). ``runner``: a chunk runner for ``scene``
     (``learn.runner.runner_for``), or the NumPy reference.
     """
-    b = np.asarray(weights, float).copy()
-    if b.ndim == 1 and scene.n_cells > 1:
-        b = start_field(b, scene.cells)  # global weights on a field's scene: every cell the same
-    update = {"learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0})}
-    if b.ndim == 1:
-        update["objective"] = experiment.objective.model_copy(update={"weights": tuple(float(w) for w in b)})
-    frozen = experiment.model_copy(update=update)
-    state = LearnerState(b=b, rng=np.random.default_rng(seed), grad=np.zeros(b.shape))
     names = ("R", "R_time", "R_dist", "min_clearance", "steps", "arrived", "eligibility")
     cols: dict[str, list[np.ndarray]] = {k: [] for k in (*names, "collided")}
 
@@ -71,7 +112,7 @@ def episodes_at(
             cols[k].append(getattr(batch, k)[:n].copy())
         cols["collided"].append(batch.collided[:n].any(axis=1))
 
-    run(scene, frozen, state, episodes, runner=runner, on_chunk=collect)
+    run_frozen(scene, experiment, weights, episodes, seed, runner, collect)
     return {k: np.concatenate(v) for k, v in cols.items()}
 
 
@@ -83,15 +124,27 @@ def stochastic(
     seed: int,
     runner: ChunkRunner = reference_chunk,
 ) -> dict:
-    """Mean and spread of R, R_time, R_dist, min clearance, collision and arrival rates over ``episodes``."""
-    a = episodes_at(scene, experiment, weights, episodes, seed, runner)
-    arrived = a["arrived"]
-    out = {"episodes": int(len(a["R"])), "seed": seed, "weights": np.asarray(weights, float).tolist()}
-    for k in ("R", "R_time", "R_dist", "min_clearance"):
-        out[k] = {"mean": float(a[k].mean()), "sd": float(a[k].std(ddof=1)) if len(a[k]) > 1 else 0.0}
-    out["collision_rate"] = float(a["collided"].mean())
-    out["arrival_rate"] = float(arrived.mean())
-    out["mean_arrival_time"] = float(a["steps"][arrived].mean()) if arrived.any() else None
+    """Mean and spread of R, R_time, R_dist, min clearance, collision and arrival rates over ``episodes``,
+    accumulated chunk by chunk (the episodes of :func:`episodes_at`, none of them kept)."""
+    keys = ("R", "R_time", "R_dist", "min_clearance")
+    m = {k: Moments() for k in (*keys, "collided", "arrived", "arrival_time")}
+
+    def add(batch: EpisodeBatch, _state: LearnerState) -> None:
+        n = batch.n
+        for k in keys:
+            m[k].add(getattr(batch, k)[:n])
+        arrived = batch.arrived[:n]
+        m["collided"].add(batch.collided[:n].any(axis=1))
+        m["arrived"].add(arrived)
+        m["arrival_time"].add(batch.steps[:n][arrived])
+
+    run_frozen(scene, experiment, weights, episodes, seed, runner, add)
+    out = {"episodes": m["R"].n, "seed": seed, "weights": np.asarray(weights, float).tolist()}
+    for k in keys:
+        out[k] = {"mean": m[k].mean, "sd": m[k].sd}
+    out["collision_rate"] = m["collided"].mean
+    out["arrival_rate"] = m["arrived"].mean
+    out["mean_arrival_time"] = m["arrival_time"].mean if m["arrival_time"].n else None
     return out
 
 

@@ -14,8 +14,36 @@ import numpy as np
 from pathplan_cli.config import Experiment
 from pathplan_cli.core.records import TeamBatch, pairs
 from pathplan_cli.core.team import TeamEpisode, TeamScene
+from pathplan_cli.learn.evaluate import Moments
 from pathplan_cli.learn.reinforce import ChunkRunner, LearnerState, run
 from pathplan_cli.learn.team import team_chunk
+
+
+def _frozen_run(team: TeamScene, experiment: Experiment, weights, episodes: int, seed: int, runner, on_chunk) -> None:
+    b = np.asarray(weights, float).copy()
+    frozen = experiment.model_copy(
+        update={"learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0})}
+    )
+    state = LearnerState(b=b, rng=np.random.default_rng(seed), grad=np.zeros(b.shape))
+    run(team, frozen, state, episodes, runner=runner, on_chunk=on_chunk)
+
+
+def _rows(batch: TeamBatch) -> dict[str, np.ndarray]:
+    n = batch.n
+    arrived = batch.arrived[:n].copy()
+    rows = {
+        "R": batch.R[:n].copy(),
+        "arrived": arrived,
+        "rr": batch.pair_collided[:n].any(axis=(1, 2)),
+        "ro": batch.robot_collided[:n].any(axis=(1, 2)),
+        "makespan": np.where(arrived, batch.steps[:n], np.nan),
+        "sum_arrival": np.where(arrived, batch.robot_steps[:n].sum(axis=1), np.nan),
+        "min_distance": batch.min_robot_distance[:n].copy(),
+        "max_distance": max_distance(batch),
+        "robot_arrived": batch.robot_arrived[:n].copy(),
+    }
+    rows["success"] = arrived & ~rows["rr"] & ~rows["ro"]  # every robot arrived, no collision of any kind
+    return rows
 
 
 def team_episodes(
@@ -23,30 +51,24 @@ def team_episodes(
 ) -> dict[str, np.ndarray]:
     """One row per stochastic episode at fixed ``weights``: R, arrived (all), rr (a robot-robot
     collision), ro (a robot-obstacle collision), makespan, sum_arrival (NaN unless all
-    arrived), min_distance, max_distance (:func:`max_distance`), robot_arrived (n, R)."""
-    b = np.asarray(weights, float).copy()
-    frozen = experiment.model_copy(
-        update={"learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0})}
-    )
-    state = LearnerState(b=b, rng=np.random.default_rng(seed), grad=np.zeros(b.shape))
-    cols: dict[str, list] = {k: [] for k in ("R", "arrived", "rr", "ro", "makespan", "sum_arrival", "min_distance",
-                                             "max_distance", "robot_arrived")}  # fmt: skip
+    arrived), min_distance, max_distance (:func:`max_distance`), robot_arrived (n, R), success."""
+    chunks: list[dict[str, np.ndarray]] = []
+    _frozen_run(team, experiment, weights, episodes, seed, runner, lambda batch, _s: chunks.append(_rows(batch)))
+    return {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
 
-    def collect(batch: TeamBatch, _state) -> None:
-        n = batch.n
-        arrived = batch.arrived[:n].copy()
-        cols["R"].append(batch.R[:n].copy())
-        cols["arrived"].append(arrived)
-        cols["rr"].append(batch.pair_collided[:n].any(axis=(1, 2)))
-        cols["ro"].append(batch.robot_collided[:n].any(axis=(1, 2)))
-        cols["makespan"].append(np.where(arrived, batch.steps[:n], np.nan))
-        cols["sum_arrival"].append(np.where(arrived, batch.robot_steps[:n].sum(axis=1), np.nan))
-        cols["min_distance"].append(batch.min_robot_distance[:n].copy())
-        cols["robot_arrived"].append(batch.robot_arrived[:n].copy())
-        cols["max_distance"].append(max_distance(batch))
 
-    run(team, frozen, state, episodes, runner=runner, on_chunk=collect)
-    return {k: np.concatenate(v) for k, v in cols.items()}
+def team_summary(
+    team: TeamScene, experiment: Experiment, weights, episodes: int, seed: int, runner: ChunkRunner = team_chunk
+) -> dict:
+    """:func:`team_stats` of :func:`team_episodes`, accumulated chunk by chunk (no row kept)."""
+    m: dict[str, Moments] = {}
+
+    def add(batch: TeamBatch, _state) -> None:
+        for k, v in _rows(batch).items():
+            m.setdefault(k, Moments()).add(v)
+
+    _frozen_run(team, experiment, weights, episodes, seed, runner, add)
+    return _stats(m)
 
 
 def max_distance(batch: TeamBatch) -> np.ndarray:
@@ -64,24 +86,30 @@ def max_distance(batch: TeamBatch) -> np.ndarray:
 
 def team_stats(rows: dict[str, np.ndarray]) -> dict:
     """The rates and means of :func:`team_episodes`' rows, JSON-ready."""
-    ok = rows["arrived"] & ~rows["rr"] & ~rows["ro"]
-    arrived = rows["arrived"]
+    m = {k: Moments() for k in rows}
+    for k, v in rows.items():
+        m[k].add(v)
+    return _stats(m)
 
-    def mean_where(x: np.ndarray):
-        return float(np.nanmean(x)) if arrived.any() else None
+
+def _stats(m: dict[str, Moments]) -> dict:
+    arrived = m["arrived"].mean > 0
+
+    def mean_where(k: str):
+        return m[k].mean if arrived else None
 
     return {
-        "episodes": int(len(ok)),
-        "success_rate": float(ok.mean()),
-        "robot_robot_collision_rate": float(rows["rr"].mean()),
-        "robot_obstacle_collision_rate": float(rows["ro"].mean()),
-        "all_arrived_rate": float(arrived.mean()),
-        "robot_arrival_rate": float(rows["robot_arrived"].mean()),
-        "makespan": mean_where(rows["makespan"]),
-        "sum_of_arrival_times": mean_where(rows["sum_arrival"]),
-        "min_inter_robot_distance": float(rows["min_distance"].mean()),
-        "max_inter_robot_distance": float(rows["max_distance"].mean()),
-        "R": float(rows["R"].mean()),
+        "episodes": m["R"].n,
+        "success_rate": m["success"].mean,
+        "robot_robot_collision_rate": m["rr"].mean,
+        "robot_obstacle_collision_rate": m["ro"].mean,
+        "all_arrived_rate": m["arrived"].mean,
+        "robot_arrival_rate": m["robot_arrived"].mean,
+        "makespan": mean_where("makespan"),
+        "sum_of_arrival_times": mean_where("sum_arrival"),
+        "min_inter_robot_distance": m["min_distance"].mean,
+        "max_inter_robot_distance": m["max_distance"].mean,
+        "R": m["R"].mean,
     }
 
 
