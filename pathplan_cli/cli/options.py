@@ -63,4 +63,6 @@ def load(world: str, experiment: str, **overrides: Any) -> tuple[config.World, c
         overrides["weights"] = config.parse_weights(overrides["weights"])
     if overrides.get("weight_field") is not None:
         overrides["weight_field"] = config.parse_cells(overrides["weight_field"])
-    return w, config.with_overrides(e, **overrides)
+    e = config.with_overrides(e, **overrides)
+    config.check_together(w, e, config.resolve("worlds", world), config.resolve("experiments", experiment))
+    return w, e

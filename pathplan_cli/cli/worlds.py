@@ -55,8 +55,11 @@ def generate(
     if w != int(w) or h != int(h):
         raise PathplanError(f"--size: expected whole numbers, got {size!r}")
     params = Params(width=int(w), height=int(h), density=(d[0], d[-1]), v_max=v_max)
-    with err.status(f"generating {n} worlds") as status:
-        rows = write(out_dir, n, seed, params, force, progress=lambda i: status.update(f"generated {i}/{n} worlds"))
+    if err.is_terminal:
+        with err.status(f"generating {n} worlds") as status:
+            rows = write(out_dir, n, seed, params, force, progress=lambda i: status.update(f"generated {i}/{n} worlds"))
+    else:  # a log or a pipe: a line per world, as a spinner draws nothing there
+        rows = write(out_dir, n, seed, params, force, progress=lambda i: err.print(f"generated {i}/{n} worlds"))
     out.print(_suite_table(f"{n} worlds in {out_dir}", rows))
 
 

@@ -8,7 +8,16 @@ import from here.
 """
 
 from pathplan_cli.config.experiment import Achievement, Experiment, Learning, Objective, Policy, Reward
-from pathplan_cli.config.load import bundled, dump, load_experiment, load_world, parse, read_yaml, resolve
+from pathplan_cli.config.load import (
+    bundled,
+    check_together,
+    dump,
+    load_experiment,
+    load_world,
+    parse,
+    read_yaml,
+    resolve,
+)
 from pathplan_cli.config.models import (
     Arena,
     CandidateSet,
@@ -38,6 +47,7 @@ __all__ = [
     "Reward",
     "World",
     "bundled",
+    "check_together",
     "clearance",
     "dump",
     "load_experiment",

@@ -6,6 +6,7 @@ the file, the field and what was expected.
 
 from __future__ import annotations
 
+import difflib
 import os
 import stat
 from pathlib import Path
@@ -173,7 +174,9 @@ def resolve(kind: str, name: str | Path) -> Path:
     if stem in ships and (path.parent.name in ("", kind) or path.parent == Path(".")):
         return ships[stem]
     known = ", ".join(ships) or "none"
-    raise PathplanError(f"{name}: no such file, and no bundled {kind[:-1]} of that name (bundled: {known})")
+    close = difflib.get_close_matches(stem, list(ships), n=1)
+    hint = f"; did you mean `{close[0]}`?" if close else ""
+    raise PathplanError(f"{name}: no such file, and no bundled {kind[:-1]} of that name (bundled: {known}){hint}")
 
 
 def load_world(name: str | Path) -> World:
@@ -186,6 +189,16 @@ def load_experiment(name: str | Path) -> Experiment:
     """An experiment file, or a bundled experiment by name."""
     path = resolve("experiments", name)
     return parse(Experiment, read_yaml(path), str(path))
+
+
+def check_together(world: World, experiment: Experiment, world_file: str | Path, experiment_file: str | Path) -> None:
+    """What neither file is wrong alone but the two are together, naming both (as ``Scene.build`` refuses it)."""
+    f, o = experiment.objective.weight_field, experiment.objective
+    if f is not None and f.kind == "robot" and world.robots is None and o.interaction is None:
+        raise PathplanError(
+            f"{experiment_file}: `objective.weight_field`: kind `robot` gives each robot of a team its own "
+            f"weights, but the world {world_file} ({world.name}) has one robot (a team is a world with `robots:`)"
+        )
 
 
 def dump(obj: BaseModel) -> str:

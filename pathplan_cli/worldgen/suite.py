@@ -10,6 +10,7 @@ import csv
 from collections.abc import Callable
 from pathlib import Path
 
+from pathplan_cli.config.limits import MAX_SEED
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.worldgen.generate import Generated, Params, generate
 from pathplan_cli.worldgen.metrics import describe, metrics, rank
@@ -50,6 +51,8 @@ def write(
     """Generate ``n`` worlds into ``out`` and index them; the rows of ``index.csv``."""
     if not 1 <= n <= MAX_WORLDS:
         raise PathplanError(f"--n must lie in [1, {MAX_WORLDS}], got {n}")
+    if not 0 <= seed <= MAX_SEED:
+        raise PathplanError(f"--seed must lie in [0, {MAX_SEED}] (it seeds NumPy's generator), got {seed}")
     params.check()
     prepare(out, force)
     rows = []
