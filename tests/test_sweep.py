@@ -141,8 +141,9 @@ def test_ctrl_c_stops_every_worker_keeps_everything_and_exits_130(tmp_path):
     assert proc.returncode == 130, stderr.decode()
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert [r["status"] for r in rows] == ["interrupted"] * 4
-    started = [r for r in rows if r["episodes"] != "0"]
-    assert len(started) == 2  # the two that ran; the others were never started
+    started = [r for r in rows if r["episodes"]]
+    assert len(started) == 2  # the two that ran; the others were never started ...
+    assert all(not Path(r["run_dir"]).exists() for r in rows if r not in started)  # ... nor made
     for r in started:
         assert 0 < int(r["episodes"]) < 2_000_000
         ckpt = json.loads((Path(r["run_dir"]) / "checkpoint.json").read_text())["episode"]

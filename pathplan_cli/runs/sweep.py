@@ -85,14 +85,20 @@ def _score_initial(run_dir: Path, episodes: int) -> None:
 def run_job(job: tuple, report: Callable[[int, int], None], stop: Callable[[], bool]) -> dict[str, Any]:
     """One run of a sweep, in whatever process the executor chose; never raises.
 
-    ``job``: (run directory, episodes of ``before.json``, world, experiment, force); the
-    directory is made here, when the run starts, unless an earlier sweep made it."""
-    run_dir, before_episodes, world, experiment, force = Path(job[0]), *job[1:]
+    ``job``: (run directory, episodes of ``before.json``, world, experiment, the run's part of
+    the sweep's estimate, checked already); the directory is made here, when the run starts,
+    unless an earlier sweep made it."""
+    run_dir, before_episodes, world, experiment, est = Path(job[0]), *job[1:]
     try:
         if not (run_dir / "experiment.yaml").exists():
+            if stop():  # the sweep was stopped before this run began: leave no directory for it
+                return {"status": "interrupted", "episodes": None, "error": ""}
             training.start(world, experiment, run_dir)
         s = train(
-            run_dir, force=force, on_progress=lambda st, total, rate, rbar: report(st.episode, total), should_stop=stop
+            run_dir,
+            estimated=est,
+            on_progress=lambda st, total, rate, rbar: report(st.episode, total),
+            should_stop=stop,
         )
         if s.finished and not (run_dir / BEFORE).exists():
             _score_initial(run_dir, before_episodes)
@@ -115,24 +121,22 @@ def _kind(p: Point) -> str:
     return json.dumps([p.world_file, exp], sort_keys=True)
 
 
-def estimate_sweep(sweep: Sweep, dirs: list[Path], workers: int) -> Estimate:
-    """The episodes still to run in every run of ``sweep``: their log and time, from one probe per
+def estimate_sweep(sweep: Sweep, dirs: list[Path]) -> list[Estimate]:
+    """The episodes still to run in each run of ``sweep``: their log and time, from one probe per
     kind of run (:func:`_kind`, at most :data:`MAX_PROBES`; beyond, the costliest probe's rates)."""
     probes: dict[str, Estimate] = {}
     parts = []
     for p, d in zip(sweep.points, dirs):
         left = p.experiment.learning.episodes - _episodes(d)
-        if left <= 0:
-            continue
         k = _kind(p)
-        if k not in probes and len(probes) < MAX_PROBES:
+        if left > 0 and k not in probes and len(probes) < MAX_PROBES:
             probes[k] = estimate.new_run(p.world, p.experiment, PATH_EVERY)
-        est = probes.get(k) or max(probes.values(), key=lambda e: e.log_bytes / max(e.episodes, 1))
-        parts.append(est.scaled(left))
-    return estimate.together(parts, workers)
+        est = probes.get(k) or max(probes.values(), key=lambda e: e.log_bytes / max(e.episodes, 1), default=None)
+        parts.append(est.scaled(left) if est is not None else estimate.Estimate(0, 0, 0.0))
+    return parts
 
 
-def prepare(sweep: Sweep, out: Path, workers: int = 1, force: bool = False) -> tuple[list[Path], Estimate]:
+def prepare(sweep: Sweep, out: Path, workers: int = 1, force: bool = False) -> tuple[list[Path], list[Estimate]]:
     """The run directory of every point, existing ones checked against the spec, and the estimate
     of what is left, checked as ``learn`` checks a run's; then ``out`` and its ``sweep.yaml``.
     A run's own directory is made when the run starts (:func:`run_job`)."""
@@ -144,13 +148,14 @@ def prepare(sweep: Sweep, out: Path, workers: int = 1, force: bool = False) -> t
             raise PathplanError(
                 f"{d}: holds a run with other inputs than {sweep.source} gives it; use another --out, or delete it"
             )
-    est = estimate_sweep(sweep, dirs, workers)
+    parts = estimate_sweep(sweep, dirs)
     disk = next(q for q in [out, *out.parents] if q.exists())
-    estimate.check(est, disk, force, what=f"the sweep ({len(dirs):,} runs)", lower="the runs or their episodes")
+    total = estimate.together([e for e in parts if e.episodes], workers)
+    estimate.check(total, disk, force, what=f"the sweep ({len(dirs):,} runs)", lower="the runs or their episodes")
     out.mkdir(parents=True, exist_ok=True)
     if not (out / "sweep.yaml").exists():
         shutil.copyfile(sweep.source, out / "sweep.yaml")
-    return dirs, est
+    return dirs, parts
 
 
 def _done(run_dir: Path, total: int) -> bool:
@@ -180,13 +185,13 @@ def run_sweep(
 ) -> SweepResult:
     """Run (or finish) every point of ``sweep`` under ``out``, then write the summary and figures.
 
-    Nothing is made before the estimate of the whole sweep passed (``force``: run anyway);
-    ``on_estimate`` gets it."""
+    Nothing is made before the estimate of the whole sweep passed (``force``: run anyway), and
+    the runs are not probed again; ``on_estimate`` gets it."""
     out = out.resolve()
     ex = executor if executor is not None else LocalPool()
-    dirs, est = prepare(sweep, out, ex.workers or 1, force)
+    dirs, parts = prepare(sweep, out, ex.workers or 1, force)
     if on_estimate is not None:
-        on_estimate(est)
+        on_estimate(estimate.together([e for e in parts if e.episodes], ex.workers or 1))
     totals = [p.experiment.learning.episodes for p in sweep.points]
     records = [
         sweep_report.RunRecord(p.name, Path(p.world_file).stem, p.params, d, "pending")
@@ -224,7 +229,9 @@ def run_sweep(
         tell()
 
     tell()
-    jobs = [(str(dirs[k]), sweep.spec.window, sweep.points[k].world, sweep.points[k].experiment, force) for k in todo]
+    jobs = [
+        (str(dirs[k]), sweep.spec.window, sweep.points[k].world, sweep.points[k].experiment, parts[k]) for k in todo
+    ]
     try:
         ex.run(run_job, jobs, progress, finished, should_stop or (lambda: False))
     finally:
