@@ -31,7 +31,7 @@ from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn.reinforce import ChunkRunner, LearnerState, run
 
 PROBE_EPISODES = 1000
-PROBE_SECONDS = 0.5
+PROBE_SECONDS = 2.0
 MAX_HOURS = 24.0
 """A run projected to take longer than this needs ``--force``."""
 PATH_BYTES = 64
