@@ -7,8 +7,9 @@ episodes with every robot's path). An episode's bytes grow linearly with its
 steps; learning shortens episodes (fig1: a mean of 30 steps over the first
 1,000 episodes, 22 after 20,000), so the size is projected at the probe's
 lower-quartile length (:data:`TYPICAL_QUANTILE`), which predicts a whole run's
-mean better than the probe's mean (docs/limits.md, "Estimates"). The time is the probe's own rate, in this
-process at the machine's present load, times the episodes.
+mean better than the probe's mean (docs/limits.md, "Estimates"). The time is
+the probe's median learning time per step plus its encoding time per step, at
+the machine's present load, times the steps projected.
 """
 
 from __future__ import annotations
@@ -119,31 +120,38 @@ def probe(
         return Estimate(0, 0, 0.0)
     B = experiment.learning.batch
     st = LearnerState.from_dict(copy.deepcopy(state.to_dict()))
-    cz = zstandard.ZstdCompressor()
-    done = packed = 0
-    sizes: list[int] = []  # every probe episode's message, uncompressed
-    steps: list[int] = []
+    batches: list[EpisodeBatch] = []
+    pace: list[float] = []  # seconds per step of each timed chunk
 
     def on_chunk(batch: EpisodeBatch, _st: LearnerState) -> None:
-        nonlocal packed
-        msgs = _messages(scene, batch)
-        packed += len(cz.compress(b"".join(msgs)))
-        sizes.extend(len(m) for m in msgs)
-        steps.extend(batch.steps[: batch.n].tolist())
+        batches.append(batch.copy())  # encoded after the timing: a run encodes on the log's own thread
 
     run(scene, experiment, st, st.episode + min(B, remaining), runner=runner)  # warm-up: compiling, caches
     t0 = time.perf_counter()
     step = max(B, 100 - 100 % B)
+    done = 0
     while done < min(PROBE_EPISODES, remaining - B) and time.perf_counter() - t0 < PROBE_SECONDS:
         n = min(step, remaining - B - done)
         if n <= 0:
             break
+        t = time.perf_counter()
         run(scene, experiment, st, st.episode + n, runner=runner, chunk=n, on_chunk=on_chunk)
+        pace.append((time.perf_counter() - t) / max(1, int(batches[-1].steps[: batches[-1].n].sum())))
         done += n
-    elapsed = time.perf_counter() - t0
     if done == 0:  # a run of one batch: nothing left to time beyond the warm-up
         return Estimate(remaining, FILE_BYTES, 0.0)
-    # a message's bytes are linear in its steps: the fit, at the median length, times the compression
+    cz = zstandard.ZstdCompressor()
+    packed = 0
+    sizes: list[int] = []  # every probe episode's message, uncompressed
+    steps: list[int] = []
+    t = time.perf_counter()
+    for batch in batches:
+        msgs = _messages(scene, batch)
+        packed += len(cz.compress(b"".join(msgs)))
+        sizes.extend(len(m) for m in msgs)
+        steps.extend(batch.steps[: batch.n].tolist())
+    logging = (time.perf_counter() - t) / max(1, sum(steps))  # the log's thread shares the interpreter lock
+    # a message's bytes are linear in its steps: the fit at the typical length, times the compression
     x, y = np.asarray(steps, float), np.asarray(sizes, float)
     slope, icpt = np.polyfit(x, y, 1) if np.ptp(x) > 0 else (0.0, float(y.mean()))
     typical = float(np.quantile(x, TYPICAL_QUANTILE))
@@ -153,7 +161,8 @@ def probe(
     fields = (remaining // FIELD_EVERY + 1) * _field_bytes(experiment, st.b)
     files = math.ceil(remaining / EPISODES_PER_FILE)
     log_bytes = per_episode * remaining + paths * PATH_BYTES * robots * typical + fields + files * FILE_BYTES
-    seconds = elapsed / x.sum() * typical * remaining  # time per step is about constant, as bytes
+    # per step: the median chunk's learning (a moment's load spike is not the run) and its encoding for the log
+    seconds = (float(np.median(pace)) + logging) * typical * remaining
     return Estimate(remaining, int(log_bytes), seconds, done)
 
 
