@@ -301,6 +301,6 @@ def test_shown_keeps_short_values():
 
 def test_limits_module_imports_only_errors():
     """The models import the limits; the limits bring nothing else of the project with them."""
-    tree = ast.parse((ROOT / "pathplan" / "config" / "limits.py").read_text())
+    tree = ast.parse((ROOT / "pathplan_cli" / "config" / "limits.py").read_text())
     imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
     assert {m for m in imported if m and m.startswith("pathplan")} == {"pathplan_cli.errors"}

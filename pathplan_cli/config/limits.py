@@ -80,7 +80,7 @@ accumulated chunk by chunk, so memory does not grow with ``n``."""
 MAX_SWEEP_RUNS = 10_000
 """Runs of one sweep (worlds x the combinations of ``grid`` and ``zip``), counted
 before any is built: every run's experiment is validated (about 1 ms each) and
-gets a run directory and a log of its own (at least ~70 kB)."""
+gets a run directory and a log of its own (at least ~13 kB)."""
 
 MAX_BATCH_STEPS = 10_000_000
 """``learning.batch * max_steps``: one batch's episodes are held in memory
