@@ -18,7 +18,7 @@ from pathplan_cli.cli.app import app
 from pathplan_cli.config import load_sweep
 from pathplan_cli.runs import training
 from pathplan_cli.runs.executors import InProcess, LocalPool, RayExecutor, ray_available
-from pathplan_cli.runs.sweep import prepare, run_sweep
+from pathplan_cli.runs.sweep import run_sweep
 
 runner = CliRunner()
 
@@ -107,8 +107,9 @@ def test_a_run_killed_between_training_and_scoring_is_scored_on_the_rerun(spec, 
 def test_a_failing_run_is_reported_and_the_others_finish(spec, tmp_path):
     sw = load_sweep(spec)
     out = tmp_path / "out"
-    prepare(sw, out)
-    (out / sw.points[2].name / "checkpoint.json").write_text("{broken")  # as a full disk might leave it
+    p = sw.points[2]
+    training.start(p.world, p.experiment, out / p.name)
+    (out / p.name / "checkpoint.json").write_text("{broken")  # as a full disk might leave it
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "2", "-q"])
     assert res.exit_code == 2, res.output
     assert "1 of 4 runs failed" in res.output
@@ -154,8 +155,9 @@ def test_ctrl_c_stops_every_worker_keeps_everything_and_exits_130(tmp_path):
     assert proc.returncode == 130, stderr.decode()
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert [r["status"] for r in rows] == ["interrupted"] * 4
-    started = [r for r in rows if r["episodes"] != "0"]
-    assert len(started) == 2  # the two that ran; the others were never started
+    started = [r for r in rows if r["episodes"]]
+    assert len(started) == 2  # the two that ran; the others were never started ...
+    assert all(not Path(r["run_dir"]).exists() for r in rows if r not in started)  # ... nor made
     for r in started:
         assert 0 < int(r["episodes"]) < 2_000_000
         ckpt = json.loads((Path(r["run_dir"]) / "checkpoint.json").read_text())["episode"]
