@@ -20,8 +20,8 @@ The paper's four findings are judged by pathplan_cli.analysis.findings (the same
 Stochastic episodes (criterion 2, the predictor g, the learning runs) go through learn.run with a chunk
 runner: ``kernels`` (pathplan_cli.fast.make_runner, the project's compiled path; always used for
 criteria 1-2) or ``reference`` (learn.reference_chunk; slow: ~20 ms per episode) for the learning runs.
-Deterministic paths (criteria 1 and 4) are the compiled argmin rollout (ChunkRunner.deterministic,
-pathplan_cli/fast/argmin.py), the same paths as evaluate.deterministic step for step (tests/test_fast_argmin.py).
+Deterministic paths (criteria 1 and 4) are the compiled argmin (ChunkRunner.deterministic, the argmin mode of
+pathplan_cli/fast/loop.py), the same paths as evaluate.deterministic step for step (tests/test_fast_argmin.py).
 """
 
 from __future__ import annotations

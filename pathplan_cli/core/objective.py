@@ -13,13 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pathplan_cli.config import Experiment, World
+from pathplan_cli.config import Experiment, World, check_together
 from pathplan_cli.config.limits import check_batch
 from pathplan_cli.core.candidates import candidate_set
 from pathplan_cli.core.field import cell_of
 from pathplan_cli.core.geometry import Geometry
 from pathplan_cli.core.records import EpisodeBatch
-from pathplan_cli.errors import PathplanError
 
 TERMS = ("goal", "smth", "clsn")
 """Column names of the term matrix: E_goal (Eq. 2), E_smth (Eq. 4), E_clsn (Eq. 5)."""
@@ -66,12 +65,7 @@ class Scene:
     def build(cls, world: World, experiment: Experiment) -> Scene:
         # The one place that sees both files: a batch of episodes is held in memory.
         check_batch(experiment.learning.batch, world.max_steps)
-        f, o = experiment.objective.weight_field, experiment.objective
-        if f is not None and f.kind == "robot" and world.robots is None and o.interaction is None:
-            raise PathplanError(
-                f"`objective.weight_field`: kind `robot` gives each robot of a team its own weights; {world.name} "
-                "has one robot (a team is a world with `robots:`)"
-            )
+        check_together(world, experiment, world.name, "the experiment")
         return cls(
             geometry=Geometry.from_world(world),
             candidates=candidate_set(world.candidates.v_max, world.candidates.step),

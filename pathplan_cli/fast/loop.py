@@ -64,14 +64,14 @@ seg_distance = njit(cache=True, nogil=True)(planar.point_segment_distance)
 
 
 @njit(cache=True, nogil=True)
-def episodes(m, st, uniforms, fixed, out, wk, ws):
+def episodes(m, st, uniforms, fixed, out, wk):
     """Run the chunk's episodes into ``out`` (rows ``0..n-1``); returns how many stopped because
     ``E_v`` was not finite (argmin mode only: the caller refuses such weights).
 
     Learning (``fixed`` empty): ``len(uniforms)`` episodes at the learner's weights ``st.b``
     (mutated, with ``st.grad`` and ``st.counters``), robot ``i`` at step ``t`` drawing with
     ``uniforms[e, t * R + i]``. Argmin mode: one deterministic episode per row of ``fixed``
-    (n, rows, terms), nothing learned. ``wk`` and ``ws`` are scratch (Work, Walkers)."""
+    (n, rows, terms), nothing learned. ``wk`` is scratch (Work)."""
     # the structures, unpacked once (see the module docstring)
     sel, rp, lp = m.sel, m.rp, m.lp
     rb, cand, ar = m.robots, m.cand, m.arena
@@ -90,7 +90,6 @@ def episodes(m, st, uniforms, fixed, out, wk, ws):
     W, H, poly_x, poly_y, poly_off, circles = ar.W, ar.H, ar.poly_x, ar.poly_y, ar.poly_off, ar.circles
     S, D_clsn, inter, worst = ar.max_steps, ar.D_clsn, ar.inter, ar.worst
     Eg, Es, Ec, Ev, ks, cg, cs, cc, d, w, blk, wbits, wscale, Erep, Eatt, cr, ca = wk
-    rx, ry, px, py, pvx, pvy, lx, ly, dgr, clear, rclear, arrived, active, chosen, steps, el, ce, tot, Rs = ws
     pos, vel, coll, r_pos, r_vel, r_coll = (
         out.positions,
         out.velocities,
@@ -103,7 +102,21 @@ def episodes(m, st, uniforms, fixed, out, wk, ws):
     counters = st.counters
     R, K, nt = len(tnx), cvx.shape[0], st.b.shape[1]
     has_rep, has_att = inter[0] > 0, inter[3] > 0
-    per_cell = ce.shape[0] > 1  # a step field: each weight row's eligibility summed per cell
+    per_cell = sel.nx * sel.ny > 1  # a step field: each weight row's eligibility summed per cell
+    # the robots' state (allocated here, not passed in: the compiler then knows no output aliases it):
+    # position r, its position p at the step's start, previous velocity, lattice point, goal distance,
+    # clearance to obstacles and to other robots, arrival, moving this step, choice, steps taken,
+    # eligibility per robot (el) and per weight row of a step field (ce), their sum (tot), rewards (Rs)
+    rx, ry, px, py, pvx, pvy = np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R)
+    lx, ly, dgr, clear, rclear = np.zeros(R, np.int64), np.zeros(R, np.int64), np.zeros(R), np.zeros(R), np.zeros(R)
+    arrived, active = np.zeros(R, np.bool_), np.zeros(R, np.bool_)
+    chosen, steps = np.zeros(R, np.int64), np.zeros(R, np.int64)
+    el, ce, tot, Rs = (
+        np.zeros((R, nt)),
+        np.zeros((st.b.shape[0] if per_cell else 1, nt)),
+        np.zeros((1, nt)),
+        np.zeros((R, 3)),
+    )
     T = lp.T
     dcut = EXP_CUT * T
     inv_T = 1.0 / T

@@ -8,9 +8,12 @@ compiles once and its cache serves every world.
 
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import NamedTuple
 
 import numpy as np
+
+from pathplan_cli.core.records import EpisodeBatch
 
 LANES = 8
 """Lanes of the minimum over candidates (one AVX-512 register of float64)."""
@@ -122,70 +125,9 @@ class State(NamedTuple):
     counters: np.ndarray
 
 
-class Outputs(NamedTuple):
-    """The arrays of :class:`~pathplan_cli.core.records.EpisodeBatch`, filled row by row (for a robot
-    alone the per-robot arrays are views of the episode's)."""
-
-    index: np.ndarray
-    steps: np.ndarray
-    positions: np.ndarray
-    velocities: np.ndarray
-    collided: np.ndarray
-    arrived: np.ndarray
-    min_clearance: np.ndarray
-    R: np.ndarray
-    R_time: np.ndarray
-    R_dist: np.ndarray
-    b_before: np.ndarray
-    b_after: np.ndarray
-    eligibility: np.ndarray
-    robot_steps: np.ndarray
-    robot_positions: np.ndarray
-    robot_velocities: np.ndarray
-    robot_collided: np.ndarray
-    robot_arrived: np.ndarray
-    robot_min_clearance: np.ndarray
-    robot_R: np.ndarray
-    robot_R_time: np.ndarray
-    robot_R_dist: np.ndarray
-    pair_collided: np.ndarray
-    min_robot_distance: np.ndarray
-
-
-class Walkers(NamedTuple):
-    """The robots' state during an episode, robot ``i`` at ``[i]``: position ``r``, its position
-    ``p`` at the step's start, previous velocity, lattice point, goal distance, clearance to
-    obstacles and to other robots, arrival, whether it moves this step and its choice, steps
-    taken, eligibility sums per robot ``el`` (R, n) and per weight row ``ce`` (rows, n), their
-    sum ``tot`` (1, n), the robots' rewards ``Rs`` (R, 3)."""
-
-    rx: np.ndarray
-    ry: np.ndarray
-    px: np.ndarray
-    py: np.ndarray
-    pvx: np.ndarray
-    pvy: np.ndarray
-    ix: np.ndarray
-    iy: np.ndarray
-    dgr: np.ndarray
-    clear: np.ndarray
-    rclear: np.ndarray
-    arrived: np.ndarray
-    active: np.ndarray
-    chosen: np.ndarray
-    steps: np.ndarray
-    el: np.ndarray
-    ce: np.ndarray
-    tot: np.ndarray
-    Rs: np.ndarray
-
-    @classmethod
-    def empty(cls, robots: int, rows: int, n_terms: int) -> Walkers:
-        R = robots
-        f = [np.zeros(R) for _ in range(6)]
-        return cls(*f, np.zeros(R, np.int64), np.zeros(R, np.int64), np.zeros(R), np.zeros(R), np.zeros(R),
-                   np.zeros(R, np.bool_), np.zeros(R, np.bool_), np.zeros(R, np.int64), np.zeros(R, np.int64),
-                   np.zeros((R, n_terms)), np.zeros((rows, n_terms)), np.zeros((1, n_terms)), np.zeros((R, 3)))  # fmt: skip
+Outputs = NamedTuple("Outputs", [(f.name, np.ndarray) for f in fields(EpisodeBatch) if f.name != "n"])
+"""The arrays of :class:`~pathplan_cli.core.records.EpisodeBatch`, by name, filled row by row (for a robot
+alone the per-robot arrays are views of the episode's)."""
 
 
 class Work(NamedTuple):

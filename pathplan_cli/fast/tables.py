@@ -48,7 +48,6 @@ from pathplan_cli.fast.structs import (
     Robots,
     Selector,
     State,
-    Walkers,
     Work,
 )
 
@@ -215,10 +214,8 @@ class ChunkRunner:
         m = Model(
             self.robots, self.candidates, self.arena, self.selector, _reward_params(experiment), _learning(experiment)
         )
-        nt = self.team.n_terms
-        ws = Walkers.empty(self.team.size, self.weight_rows if self.team.n_cells > 1 else 1, nt)
         outputs = Outputs(*(getattr(out, name) for name in Outputs._fields))  # the batch's arrays, by name
-        return episodes(m, st, uniforms, fixed, outputs, Work.empty(len(self.candidates.vx)), ws)
+        return episodes(m, st, uniforms, fixed, outputs, Work.empty(len(self.candidates.vx)))
 
     def deterministic(self, experiment: Experiment, weights: np.ndarray) -> EpisodeBatch:
         """The argmin path (``learn.evaluate.deterministic``, Figs. 5-6) for each of ``n`` weight sets,
