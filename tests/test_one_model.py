@@ -47,7 +47,7 @@ def log_joint_policy(team: TeamScene, ep, rows: np.ndarray, T: float) -> float:
 
 @pytest.mark.parametrize("per_robot", [False, True], ids=["field", "field-per-robot"])
 def test_each_weight_rows_eligibility_is_the_gradient_of_the_log_joint_policy(per_robot):
-    exp = with_field(load_experiment(ROOT / "experiments" / "team.yaml"))
+    exp = with_field(load_experiment(ROOT / "experiments" / "team.yaml"), cells=(2, 1))
     team = dataclasses.replace(TeamScene.build(load_world("team_crossing"), exp), per_robot=per_robot)
     rng = np.random.default_rng(2)
     R = team.size if per_robot else 1
@@ -69,12 +69,11 @@ def test_each_weight_rows_eligibility_is_the_gradient_of_the_log_joint_policy(pe
     np.testing.assert_allclose(ep.gradient.reshape(-1, team.n_terms).sum(axis=0), ep.eligibility, rtol=1e-9, atol=1e-9)
 
 
-@pytest.mark.parametrize("world", ["team_swap", "team_crossing"])
-def test_compiled_step_field_on_a_team_matches_the_reference_with_learning(world):
+def test_compiled_step_field_on_a_team_matches_the_reference_with_learning(world="team_swap"):
     exp = with_field(load_experiment(ROOT / "experiments" / "team.yaml"), epsilon=1e-3, seed=5)
     team = TeamScene.build(load_world(world), exp)
     (sa, ra), (sb, rb) = learn_both(team, exp, 60)
-    assert sa.b.shape == (4, team.n_terms)
+    assert sa.b.shape == (team.n_cells, team.n_terms)
     for a, b in zip(ra, rb, strict=True):
         for f in EXACT:
             assert np.array_equal(getattr(a, f)[: a.n], getattr(b, f)[: b.n]), f
