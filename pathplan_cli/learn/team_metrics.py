@@ -15,8 +15,8 @@ from pathplan_cli.config import Experiment
 from pathplan_cli.core.records import TeamBatch, pairs
 from pathplan_cli.core.team import TeamEpisode, TeamScene, team_rollout
 from pathplan_cli.errors import PathplanError
-from pathplan_cli.learn.evaluate import Moments
-from pathplan_cli.learn.reinforce import ChunkRunner, LearnerState, reference_chunk, run
+from pathplan_cli.learn.evaluate import Moments, run_frozen
+from pathplan_cli.learn.reinforce import ChunkRunner, reference_chunk
 
 
 def checked_team_rollout(team: TeamScene, experiment: Experiment, weights, uniforms=None) -> TeamEpisode:
@@ -31,12 +31,8 @@ def checked_team_rollout(team: TeamScene, experiment: Experiment, weights, unifo
 
 
 def _frozen_run(team: TeamScene, experiment: Experiment, weights, episodes: int, seed: int, runner, on_chunk) -> None:
-    b = np.array(team.rows(weights)).reshape(-1, team.n_terms)  # every weight row, as the runners take them
-    frozen = experiment.model_copy(
-        update={"learning": experiment.learning.model_copy(update={"epsilon": 0.0, "batch": 1, "baseline": 0})}
-    )
-    state = LearnerState(b=b, rng=np.random.default_rng(seed), grad=np.zeros(b.shape))
-    run(team, frozen, state, episodes, runner=runner, on_chunk=on_chunk)
+    rows = np.array(team.rows(weights)).reshape(-1, team.n_terms)  # every weight row, as the runners take them
+    run_frozen(team, experiment, rows, episodes, seed, runner, on_chunk)
 
 
 def _rows(batch: TeamBatch) -> dict[str, np.ndarray]:
