@@ -18,10 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pathplan_cli.config import Reward
 from pathplan_cli.core.objective import Scene, energy
 from pathplan_cli.core.policy import argmin, boltzmann_weights, eligibility, sample
-from pathplan_cli.core.reward import episode_reward
 
 
 @dataclass(frozen=True)
@@ -128,10 +126,6 @@ class Walk:
         if self.at_goal():
             self.arrival = self.t
         return seg <= 0.0
-
-    def reward(self, reward: Reward) -> tuple[float, float, float]:
-        """``(R, R_time, R_dist)`` of Sect. 4.1 for the path so far."""
-        return episode_reward(self.arrival, self.clearance, reward)
 
 
 class Steps:

@@ -296,7 +296,7 @@ def team_rollout(
                 R=Ri,
                 R_time=r_time,
                 R_dist=r_dist,
-                weights=rows[i if team.per_robot else 0].reshape(b.shape[-1:] if C == 1 else (C, n_terms)).copy(),
+                weights=(rows[i if team.per_robot else 0, 0] if C == 1 else rows[i if team.per_robot else 0]).copy(),
             )
         )
     R_team, R_time, R_dist = combine(parts, team.combine)
@@ -349,8 +349,5 @@ def rollout(
         b = b[0]
     if b.ndim == 2 and len(b) != scene.n_cells:
         raise ValueError(f"weights for {len(b)} cells, the scene's field has {scene.n_cells}")
-    team = TeamScene.alone(scene)
-    if b.ndim == 1 and scene.n_cells > 1:
-        b = np.tile(b, (scene.n_cells, 1))
-    ep = team_rollout(team, b, temperature, reward, uniforms).robots[0]
+    ep = team_rollout(TeamScene.alone(scene), b, temperature, reward, uniforms).robots[0]  # one vector: every cell
     return dataclasses.replace(ep, weights=np.asarray(weights, dtype=float).copy())
