@@ -113,7 +113,10 @@ class Walk:
 
     def step(self, i: int) -> bool:
         """Move with candidate ``i``: ``r_{t+1} = r_t + v``. True if the segment collided."""
-        v = self.scene.candidates[i]
+        return self.move(self.scene.candidates[i])
+
+    def move(self, v: np.ndarray) -> bool:
+        """Move with any velocity ``v`` (2,) (a baseline's, off the candidate set). True if it collided."""
         r_next = self.r + v
         seg = float(self.scene.geometry.segment_clearance(self.r[None], r_next[None])[0])
         self.clearance = min(self.clearance, seg)

@@ -53,10 +53,15 @@ class TeamWalk:
     def step(self, chosen: dict[int, int]) -> dict[int, bool]:
         """Move every robot ``i`` in ``chosen`` (all not done, and only those) by its candidate
         ``chosen[i]``, at once; record the robot-robot contacts. Returns each mover's obstacle collision."""
+        return self.move({i: self.team.candidates[k] for i, k in chosen.items()})
+
+    def move(self, velocities: dict[int, np.ndarray]) -> dict[int, bool]:
+        """:meth:`step` with any velocities ``velocities[i]`` (2,) (a baseline's, off the candidate set)."""
+        chosen = velocities
         if set(chosen) != {i for i, w in enumerate(self.walks) if not w.done}:
             raise ValueError(f"robots {sorted(chosen)} chosen, robots not done: {self.live}")
         positions = self.positions
-        hit = {i: self.walks[i].step(k) for i, k in chosen.items()}
+        hit = {i: self.walks[i].move(v) for i, v in chosen.items()}
         self.t += 1
         for i, j in pairs(self.team.size):
             if i in chosen or j in chosen:
