@@ -5,10 +5,12 @@ a move is any non-zero candidate velocity; an edge is allowed iff its swept segm
 is clear (``Geometry.segment_clearance > EPS``, a hair above 0, so that a grazing
 contact that rounding could turn into a collision does not count). The cost is the Euclidean length,
 ties broken by fewer steps, so the path found is the shortest lattice path.
+:func:`arrival_bound` searches the same lattice by steps: the fewest a robot needs to arrive.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 from dataclasses import dataclass
 
@@ -52,25 +54,46 @@ def _boxes(geom: Geometry) -> tuple[np.ndarray, np.ndarray]:
 
 def shortest_path(world: World) -> LatticePath | None:
     """The shortest collision-free lattice path from start to goal, or None if there is none."""
-    geom = Geometry.from_world(world)
+    return _search(world, Geometry.from_world(world), world.start, world.goal, world.goal_radius, EPS, False)
+
+
+def arrival_bound(world: World, robot: int = 0) -> int | None:
+    """The fewest steps in which robot ``robot`` of ``world`` (alone) can arrive without a collision,
+    or None if it cannot: the lower bound of every collision-free episode of the paper's planner.
+
+    The lattice search with a cost of one per step and the model's own tests: a node needs
+    ``Dist > 0`` and an edge a swept clearance ``> 0`` (``docs/model.md``, section 6).
+    """
+    r = world.team[robot]
+    geom = dataclasses.replace(Geometry.from_world(world), robot_radius=float(r.robot_radius))
+    path = _search(world, geom, r.start, r.goal, r.goal_radius, 0.0, True)
+    return None if path is None else path.steps
+
+
+def _search(world: World, geom: Geometry, start, goal, goal_radius: float, eps: float, by_steps: bool):
+    """A* from ``start`` to within ``goal_radius`` of ``goal``: by length (ties by fewer steps), or by steps.
+    Nodes need ``Dist > eps``, edges a swept clearance ``> eps``."""
     s = float(world.candidates.step)
-    sx, sy = map(float, world.start)
-    gx, gy = map(float, world.goal)
+    sx, sy = map(float, start)
+    gx, gy = map(float, goal)
     i0, j0 = -int(np.floor(sx / s)), -int(np.floor(sy / s))
     ni = int(np.floor((geom.width - sx) / s)) - i0 + 1
     nj = int(np.floor((geom.height - sy) / s)) - j0 + 1
     ii, jj = np.meshgrid(np.arange(ni) + i0, np.arange(nj) + j0, indexing="ij")
     xy = np.stack([sx + s * ii.ravel(), sy + s * jj.ravel()], axis=1)  # node k = a * nj + b
     dist = geom.dist(xy)
-    free = dist > EPS
+    free = dist > eps
     v = candidate_set(world.candidates.v_max, s)
     v = v[np.any(v != 0, axis=1)]
     di, dj = np.rint(v / s).astype(int).T
     vlen = np.hypot(v[:, 0], v[:, 1])
     boxes, kinds = _boxes(geom)
     reach = float(world.candidates.v_max)
-    at_goal = np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) <= world.goal_radius
-    h = np.maximum(np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) - world.goal_radius, 0.0)
+    at_goal = np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) <= goal_radius
+    h = np.maximum(np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) - goal_radius, 0.0)
+    cost = vlen
+    if by_steps:  # a step covers at most v_max: h / v_max is admissible and consistent
+        h, cost = h / reach, np.ones_like(vlen)
 
     n = len(xy)
     g = np.full(n, np.inf)
@@ -101,10 +124,10 @@ def shortest_path(world: World) -> LatticePath | None:
             local = _nearby(geom, boxes, kinds, xy[u, 0], xy[u, 1], reach)
             c = np.flatnonzero(check)
             ends = xy[idx[c]]
-            clear = local.segment_clearance(np.broadcast_to(xy[u], ends.shape), ends) > EPS
+            clear = local.segment_clearance(np.broadcast_to(xy[u], ends.shape), ends) > eps
             ok[c[~clear]] = False
         m = np.flatnonzero(ok)
-        nbr, new_g = idx[m], g[u] + vlen[m]
+        nbr, new_g = idx[m], g[u] + cost[m]
         new_s = k_steps + 1
         better = (new_g < g[nbr]) | ((new_g == g[nbr]) & (new_s < steps[nbr]))
         for k, gk in zip(nbr[better].tolist(), new_g[better].tolist()):
