@@ -1,6 +1,6 @@
 # pathplan: every target builds its own virtual environment in .venv if needed.
 # Two install stamps: the package alone (demo, bench, reproduce), and the package with
-# the development tools and Ray (install, test, lint).
+# the development tools, Ray and the baselines' ORCA (install, test, lint).
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 $(DEV): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[dev,ray]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,ray,baselines]'
 	touch $(DEV)
 
 install: $(DEV)
