@@ -299,10 +299,10 @@ def plot_run(run_dir: str | Path, window: int = 10_000, log: LogData | None = No
     log = read_log(run_dir) if log is None else log
     _need_episodes(log)
     out_dir = run_dir if run_dir.is_dir() else run_dir.parent
-    out = [
-        plot_rewards([log], out_dir / "fig3_reward.png", window),
-        plot_weights(log, out_dir / "fig4_weights.png"),
-    ]
+    out = [plot_rewards([log], out_dir / "fig3_reward.png", window)]
+    if np.isnan(log.b_after).all():  # a baseline's log (ORCA): no weights, so no Figs. 4-6
+        return out
+    out.append(plot_weights(log, out_dir / "fig4_weights.png"))
     from pathplan_cli.core.team import is_team
 
     if is_team(log.world, log.experiment):  # several robots: every robot's path, one colour each

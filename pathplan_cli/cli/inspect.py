@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -29,6 +30,12 @@ from pathplan_cli.cli.outputs import force_option, target
 from pathplan_cli.config.limits import MAX_EVALUATE_EPISODES
 from pathplan_cli.errors import PathplanError
 
+
+class Planner(StrEnum):
+    paper = "paper"
+    orca = "orca"
+
+
 ReplayForceOpt = force_option("Replace an existing --gif or --export-csv file.")
 PlotForceOpt = force_option("Replace the figures the run directory already holds.")
 
@@ -54,13 +61,28 @@ def evaluate(
     temperature: TemperatureOpt = None,
     weight_field: WeightFieldOpt = None,
     as_json: JsonOpt = False,
+    planner: Annotated[
+        Planner, typer.Option("--planner", help="paper: the paper's planner; orca: ORCA (pathplan[baselines]).")
+    ] = Planner.paper,
+    out_dir: Annotated[
+        Path | None, typer.Option("--out", "-o", help="--planner orca: log every episode to this new run directory.")
+    ] = None,
 ) -> None:
-    """The deterministic path and the stochastic policy's statistics for fixed weights."""
+    """The deterministic path and the stochastic policy's statistics for fixed weights (or ORCA's)."""
     from pathplan_cli.core.objective import Scene
     from pathplan_cli.learn import evaluate as ev
     from pathplan_cli.learn.runner import runner_for
     from pathplan_cli.runs import rundir
 
+    if planner is Planner.orca:
+        if from_run is not None or weights is not None or weight_field is not None:
+            raise PathplanError("--planner orca has no weights: --from, --weights and --weight-field are the paper's")
+        from pathplan_cli.cli.baseline import evaluate_orca
+
+        w, e = load(world, experiment, seed=seed)
+        return evaluate_orca(w, e, episodes, e.learning.seed, out_dir, as_json)
+    if out_dir is not None:
+        raise PathplanError("--out: only --planner orca logs its episodes (the paper's planner: pathplan learn)")
     if from_run is not None:
         if weights is not None or weight_field is not None:
             raise PathplanError("--weights and --weight-field exclude --from (the run has its own)")
@@ -77,6 +99,8 @@ def evaluate(
         from pathplan_cli.cli.team import evaluate_team
 
         return evaluate_team(w, e, columns.get("learned"), episodes, e.learning.seed, as_json)
+    from pathplan_cli.worldgen.lattice import arrival_bound
+
     scene = Scene.build(w, e)
     runner, why = runner_for(scene, e)
     if why:
@@ -85,6 +109,7 @@ def evaluate(
 
     row, shown = reported_row(w, e)  # a field: the row shown as its weights (weights.json's ``final``)
     result: dict[str, Any] = {"world": w.name, "temperature": e.policy.temperature, "episodes": episodes}
+    result["lower_bound"] = arrival_bound(w)  # the fewest steps to arrive without a collision
     for name, b in columns.items():
         det = ev.describe(ev.deterministic(scene, e, np.array(b)))
         sto = ev.stochastic(scene, e, np.array(b), episodes, e.learning.seed, runner=runner)

@@ -199,7 +199,7 @@ def evaluate_table(result: Mapping[str, Any], columns: Sequence[str]) -> Table:
     t.add_column("")
     for name in columns:
         t.add_column(name, justify="right")
-    t.add_row("weights b", *[vec(e[n]["weights"]) for n in columns])
+    t.add_row("weights b", *[vec(e[n]["weights"]) if e[n]["weights"] is not None else "none" for n in columns])
     t.add_section()
     t.add_row("[bold]deterministic path", *[""] * len(columns))
     t.add_row("arrival time", *[str(d["arrival_time"] or "timeout") for d in det])
@@ -213,6 +213,11 @@ def evaluate_table(result: Mapping[str, Any], columns: Sequence[str]) -> Table:
     t.add_row("collision rate", *[f"{s['collision_rate']:.3f}" for s in sto])
     t.add_row("arrival rate", *[f"{s['arrival_rate']:.3f}" for s in sto])
     t.add_row("mean arrival time", *[fmt(s["mean_arrival_time"]) for s in sto])
+    if "lower_bound" in e:  # the fewest steps on the candidate lattice (worldgen.lattice.arrival_bound)
+        t.add_row(
+            "arrival time lower bound",
+            *[str(e["lower_bound"] if e["lower_bound"] is not None else "none")] * len(columns),
+        )
     return t
 
 

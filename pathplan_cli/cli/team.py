@@ -99,23 +99,40 @@ def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as
         det = describe_team(checked(team, e, b, None))
         doc[name] = {"weights": b.tolist(), "deterministic": det,
                      "stochastic": team_summary(team, e, b, episodes, seed, runner)}  # fmt: skip
+    doc["lower_bound"] = lower_bounds(w)
     if as_json:
         emit_json(flat_columns(doc, columns))
         return
+    title = f"evaluate: {w.name}, {team.size} robots, {episodes:,} stochastic episodes at T = {e.policy.temperature:g}, seed {seed}"
+    out.print(team_table(doc, list(columns), e, title))
+
+
+def lower_bounds(w: World) -> dict:
+    """Each robot's fewest steps to arrive alone on the candidate lattice, and the makespan's bound (their max)."""
+    from pathplan_cli.worldgen.lattice import arrival_bound
+
+    robots = [arrival_bound(w, k) for k in range(len(w.team))]
+    return {"robots": robots, "makespan": None if None in robots else max(robots)}
+
+
+def team_table(doc: dict, columns: list[str], e: Experiment, title: str):
+    """``evaluate``'s table of a team: one column per weight vector (or planner)."""
     from rich.table import Table
 
-    t = Table(
-        title=f"evaluate: {w.name}, {team.size} robots, {episodes:,} stochastic episodes at T = {e.policy.temperature:g}, seed {seed}"
-    )
+    t = Table(title=title)
     t.add_column("metric")
     for name in columns:
         t.add_column(name, justify="right")
-    t.add_row("weights b", *(vec(doc[n]["weights"]) for n in columns))
+    t.add_row("weights b", *(vec(doc[n]["weights"]) if doc[n]["weights"] is not None else "none" for n in columns))
     keys = ["success_rate", "robot_robot_collision_rate", "robot_obstacle_collision_rate", "all_arrived_rate",
             "makespan", "sum_of_arrival_times", "min_inter_robot_distance", "max_inter_robot_distance", "R"]  # fmt: skip
     for k in keys:
         label = render.team_R(e.reward.team) if k == "R" else k.replace("_", " ")
         t.add_row(label, *(render.fmt(doc[n]["stochastic"][k], 3) for n in columns))
+    bound = doc["lower_bound"]["makespan"]
+    t.add_row(
+        "makespan lower bound (lattice, each alone)", *[str(bound if bound is not None else "none")] * len(columns)
+    )
     for k in ("arrived", "makespan", "robot_robot_collisions", "robot_obstacle_collisions", "min_inter_robot_distance"):
         t.add_row(
             f"deterministic: {k.replace('_', ' ')}",
@@ -126,4 +143,4 @@ def evaluate_team(w: World, e: Experiment, learned, episodes: int, seed: int, as
                 for n in columns
             ),
         )
-    out.print(t)
+    return t
