@@ -13,16 +13,30 @@ GAINS = {  # world -> per-seed (R_before, R_last)
     "suite-002": [(6.0, 5.0), (6.1, 5.0), (5.9, 5.1)],  # gets worse: gain ~-1
 }
 
+WALL = """
+name: wall
+arena: {width: 10, height: 10}
+start: [1, 5]
+goal: [9, 5]
+goal_radius: 0
+candidates: {v_max: 1, step: 1}
+max_steps: 40
+obstacles:
+  - {type: rectangle, min: [4, 0], max: [6, 8]}
+"""
+"""Unit moves round a box: 4 up, 8 across, 4 down, so no episode arrives in fewer than 16 steps."""
+
 
 @pytest.fixture
 def tables(tmp_path):
     summary, index = tmp_path / "summary.csv", tmp_path / "index.csv"
     with open(summary, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["name", "world", "status", "R_before", "R_last", "gain", "collision_rate"])
+        w.writerow(["name", "world", "status", "R_before", "R_last", "gain", "collision_rate", "arrival_time_last"])
         for world, seeds in GAINS.items():
             for k, (a, b) in enumerate(seeds):
-                w.writerow([f"seed={k}", world, "done", a, b, b - a, 0.1])
+                w.writerow([f"seed={k}", world, "done", a, b, b - a, 0.1, 17 + k])
+            (tmp_path / f"{world}.yaml").write_text(WALL.replace("wall", world))
         w.writerow(["seed=9", "suite-000", "failed", "", "", "", ""])  # a failed run is left out
     with open(index, "w", newline="") as f:
         w = csv.writer(f)
@@ -52,3 +66,10 @@ def test_markdown_counts_and_correlation(tables, tmp_path):
 def test_rank_correlation_by_hand():
     assert rank_correlation(np.array([1, 2, 3, 4]), np.array([10, 20, 30, 40])) == pytest.approx(1.0)
     assert rank_correlation(np.array([1, 2, 3, 4]), np.array([4, 3, 2, 1])) == pytest.approx(-1.0)
+
+
+def test_the_table_sets_the_arrival_time_against_the_lower_bound(tables):
+    rows = per_world(*tables)
+    assert [r["lower_bound"] for r in rows] == [16, 16, 16]  # the hand count of WALL
+    assert rows[0]["arrival_time"] == pytest.approx(18.0)  # the mean of 17, 18, 19 over the seeds
+    assert "| 0.100 | 18.0 | 16 |" in markdown(rows)

@@ -3,7 +3,9 @@
 Per world, the gain is the mean over seeds of ``R_last - R_before`` (the last
 window of learning against the stochastic policy at the initial weights, as in
 :mod:`pathplan_cli.analysis.sweep_report`). A world "improves" when that mean
-exceeds twice its standard error over seeds. No I/O but the two CSV files read.
+exceeds twice its standard error over seeds. Beside it, the mean arrival time of the last window
+against the lower bound, the fewest steps on the candidate lattice (read from each world's file,
+next to ``index.csv``). No I/O but the two CSV files and the world files read.
 """
 
 from __future__ import annotations
@@ -40,8 +42,19 @@ def per_world(summary_csv: Path, index_csv: Path) -> list[dict]:
             row[key] = float(v.mean())
             row[f"{key}_se"] = float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0
         row["improves"] = row["gain"] > 2 * row["gain_se"] and row["gain"] > 0
+        times = [float(r["arrival_time_last"]) for r in rs if r.get("arrival_time_last")]
+        row["arrival_time"] = float(np.mean(times)) if times else None  # over the seeds with any arrival
+        row["lower_bound"] = _bound(index_csv.parent / index[world]["file"])
         rows.append(row)
     return rows
+
+
+def _bound(world_file: Path) -> int | None:
+    """The world's fewest steps to arrive on the candidate lattice (``worldgen.lattice.arrival_bound``)."""
+    from pathplan_cli.config import load_world
+    from pathplan_cli.worldgen.lattice import arrival_bound
+
+    return arrival_bound(load_world(str(world_file)))
 
 
 def rank_correlation(x: np.ndarray, y: np.ndarray) -> float:
@@ -75,16 +88,21 @@ def markdown(rows: list[dict]) -> str:
         lines.append(f"| {m} | {rank_correlation(np.array([r[m] for r in rows]), gain):+.2f} |")
     lines += [
         "",
-        "| world | difficulty rank | density | tortuosity | R_before | R_last | gain ± se | collision rate |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| world | difficulty rank | density | tortuosity | R_before | R_last | gain ± se | collision rate "
+        "| arrival time, last window | lower bound |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in sorted(rows, key=lambda r: r["difficulty_rank"]):
         lines.append(
             f"| {r['world']} | {r['difficulty_rank']:.0f} | {r['density']:.3f} | {r['tortuosity']:.3f} | "
             f"{r['R_before']:.2f} | {r['R_last']:.2f} | {r['gain']:+.2f} ± {r['gain_se']:.2f} | "
-            f"{r['collision_rate']:.3f} |"
+            f"{r['collision_rate']:.3f} | {_num(r['arrival_time'])} | {_num(r['lower_bound'])} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _num(x) -> str:
+    return "-" if x is None else (f"{x:.1f}" if isinstance(x, float) else str(x))
 
 
 def figure(rows: list[dict], png: Path) -> Path:

@@ -25,7 +25,7 @@ SEED = "learning.seed"
 MAX_PANELS = 12
 COLUMNS = [
     "status", "episodes", "b1", "b2", "b3", "R_before", "R_first", "R_last", "R_time_last", "R_dist_last",
-    "gain", "collision_rate", "arrival_rate", "wall_seconds", "error", "run_dir",
+    "gain", "collision_rate", "arrival_rate", "arrival_time_last", "wall_seconds", "error", "run_dir",
 ]  # fmt: skip
 TEAM_STATS = {
     "R": "R", "success": "success_rate", "robot_robot": "robot_robot_collision_rate",
@@ -113,6 +113,8 @@ def run_row(rec: RunRecord, window: int) -> tuple[dict[str, Any], np.ndarray | N
             row["R_dist_last"] = float(log.R_dist[last].mean())
             row["collision_rate"] = float((log.n_collisions[last] > 0).mean())
             row["arrival_rate"] = float(log.arrived[last].mean())
+            arrived = log.arrived[last]  # the mean arrival time of the last window's arrivals
+            row["arrival_time_last"] = float(log.steps[last][arrived].mean()) if arrived.any() else None
             curve = window_means(log.R, window)[1]
     if row.get("R_last") is not None and row["R_before"] is not None:
         row["gain"] = row["R_last"] - row["R_before"]
