@@ -165,5 +165,5 @@ def test_evaluate_json_has_one_level_of_weights():
     res = invoke("evaluate", "-n", 5, "--json")
     assert res.exit_code == 0, res.output
     doc = json.loads(res.output)
-    assert set(doc) == {"world", "temperature", "episodes", "weights", "deterministic", "stochastic"}
+    assert set(doc) == {"world", "temperature", "episodes", "weights", "deterministic", "stochastic", "lower_bound"}
     assert doc["weights"] == [1.0, 1.0, 1.0] and doc["stochastic"]["episodes"] == 5

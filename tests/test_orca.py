@@ -97,6 +97,11 @@ def test_orca_refuses_weights(tmp_path):
     refused(invoke("evaluate", "--planner", "orca", "--weights", "1,1,1"), "--planner orca", "--weights")
     refused(invoke("evaluate", "--out", tmp_path / "x"), "--out", "--planner orca")
     assert not (tmp_path / "x").exists()
+    (tmp_path / "x").mkdir()
+    (tmp_path / "x" / "notes.txt").write_text("mine")
+    before = snapshot(tmp_path)
+    refused(invoke("evaluate", "--planner", "orca", "--out", tmp_path / "x"), "--out", "not an empty directory")
+    assert snapshot(tmp_path) == before
 
 
 def test_teamwalk_moves_off_the_lattice_and_two_arrived_robots_are_no_longer_tested():

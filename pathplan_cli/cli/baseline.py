@@ -8,6 +8,7 @@ from pathlib import Path
 from pathplan_cli.cli import render
 from pathplan_cli.cli.console import emit_json, flat_columns, out
 from pathplan_cli.config import Experiment, World
+from pathplan_cli.errors import PathplanError
 
 
 def evaluate_orca(w: World, e: Experiment, episodes: int, seed: int, out_dir: Path | None, as_json: bool) -> None:
@@ -20,12 +21,13 @@ def evaluate_orca(w: World, e: Experiment, episodes: int, seed: int, out_dir: Pa
     from pathplan_cli.learn import evaluate as ev
     from pathplan_cli.learn.team_metrics import describe_team, team_summary
 
+    if out_dir is not None and out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())):
+        raise PathplanError(f"--out {out_dir}: exists and is not an empty directory; ORCA logs into a new one")
     orca = Orca(w, e)  # pyrvo missing: exit 2 before anything is made
     made: list[Path] = []
     if out_dir is not None:
         from pathplan_cli.runs import outputs
 
-        outputs.check_new_run_dir(out_dir)
         made = outputs.make_run_dir(out_dir)
     try:
         log = _log(out_dir, w, e) if out_dir is not None else contextlib.nullcontext()

@@ -62,7 +62,11 @@ def evaluate(
     weight_field: WeightFieldOpt = None,
     as_json: JsonOpt = False,
     planner: Annotated[
-        Planner, typer.Option("--planner", help="paper: the paper's planner; orca: ORCA (pathplan[baselines]).")
+        Planner,
+        typer.Option(
+            "--planner",
+            help="paper: the paper's planner; orca: ORCA (the optional extra baselines: docs/multi-robot.md).",
+        ),
     ] = Planner.paper,
     out_dir: Annotated[
         Path | None, typer.Option("--out", "-o", help="--planner orca: log every episode to this new run directory.")
