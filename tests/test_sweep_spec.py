@@ -140,3 +140,21 @@ def test_the_bundled_specs_load():
     else:  # the generated suite is not in this tree yet: the spec says so, it does not run empty
         with pytest.raises(PathplanError, match="matches no file"):
             load_sweep(suite)
+
+
+def test_a_folder_beside_the_spec_does_not_hide_a_bundled_experiment_or_world(tmp_path):
+    (tmp_path / "paper").mkdir()  # e.g. a sweep's output folder named like the experiment
+    (tmp_path / "fig1").mkdir()
+    spec = tmp_path / "s.yaml"
+    spec.write_text("worlds: [fig1]\nexperiment: paper\ngrid: {learning.seed: [0]}\n")
+    sw = load_sweep(spec)
+    assert sw.points[0].experiment.name == "paper" and sw.points[0].world.name == "fig1"
+
+
+def test_an_optional_section_is_swept_whole_and_names_its_runs_by_its_values(tmp_path):
+    spec = tmp_path / "s.yaml"
+    spec.write_text("worlds: [fig1]\ngrid: {objective.weight_field: [null, {cells: [2, 3]}]}\n")
+    sw = load_sweep(spec)
+    assert [p.name for p in sw.points] == ["fig1/weight_field=None", "fig1/weight_field=cells-2,3"]
+    assert sw.points[0].experiment.objective.weight_field is None
+    assert sw.points[1].experiment.objective.weight_field.cells == (2, 3)

@@ -9,6 +9,9 @@
     zip:                               # ... times each group of these, advanced together
       - {policy.temperature: [2, 5], learning.epsilon: [1.0e-5, 2.0e-5]}
 
+An optional section (``objective.weight_field``, ``objective.interaction``) may be
+swept whole: each value ``null`` (the section absent) or a mapping of the section.
+
 :func:`load_sweep` resolves it into a :class:`Sweep`: the worlds loaded and
 valid, one validated :class:`Point` per run. Every error names the spec file.
 """
@@ -93,7 +96,7 @@ def _check_key(key: str, source: str) -> None:
             raise PathplanError(f"{source}: `{'.'.join(parts[: i + 1])}` is a value, it has no `{parts[i + 1]}`")
         if i == len(parts) - 1 and is_model:
             raise PathplanError(f"{source}: `{key}` is a section; sweep one of its keys: {', '.join(ann.model_fields)}")
-        if is_model:
+        if is_model:  # an optional section (weight_field, interaction) is a value: null or a mapping
             model = ann
 
 
@@ -108,7 +111,7 @@ def _world_files(spec: SweepSpec, base: Path, source: str) -> list[str]:
             files.extend(found)
         else:
             local = base / entry
-            files.append(str(local) if local.exists() else entry)
+            files.append(str(local) if local.is_file() else entry)
     seen: dict[str, str] = {}
     for f in files:
         stem = Path(f).stem
@@ -134,7 +137,7 @@ def _experiment(spec: SweepSpec, base: Path, source: str) -> Experiment:
         return parse(Experiment, spec.experiment, f"{source}: experiment")
     local = base / spec.experiment
     try:
-        return load_experiment(local if local.exists() else spec.experiment)
+        return load_experiment(local if local.is_file() else spec.experiment)
     except PathplanError as err:
         raise PathplanError(f"{source}: `experiment`: {err}") from None
 
@@ -190,6 +193,8 @@ def _with(exp: Experiment, params: dict[str, Any], episodes: int | None, where: 
 
 
 def _fmt(v: Any) -> str:
+    if isinstance(v, dict):  # an optional section swept whole: its keys and values
+        return ",".join(f"{k}-{_fmt(x)}" for k, x in v.items()) or "default"
     if isinstance(v, list | tuple):
         return ",".join(_fmt(x) for x in v)
     if isinstance(v, float):
