@@ -33,8 +33,8 @@ test: $(DEV)
 	$(BIN)/python -m pytest
 
 lint: $(DEV)
-	$(BIN)/ruff check pathplan_cli tests benchmarks scripts
-	$(BIN)/ruff format --check pathplan_cli tests benchmarks scripts
+	$(BIN)/ruff check pathplan_cli tests benchmarks
+	$(BIN)/ruff format --check pathplan_cli tests benchmarks
 	$(BIN)/lint-imports --no-cache
 
 bench: $(STAMP)
@@ -42,7 +42,7 @@ bench: $(STAMP)
 
 ## The paper's Sect. 4 for each seed in SEEDS, then the figures and the table in docs/.
 reproduce: $(STAMP)
-	$(BIN)/python scripts/reproduce.py --seeds $(SEEDS) --out runs/reproduce --docs docs
+	$(BIN)/pathplan reproduce $(foreach s,$(SEEDS),--seed $(s)) --out runs/reproduce --docs docs --readme README.md --force
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

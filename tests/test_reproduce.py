@@ -1,4 +1,5 @@
-"""A shortened reproduction: the pipeline yields logs, figures and a sensible before/after table.
+"""A shortened reproduction (`pathplan reproduce`, what `make reproduce` runs): the pipeline yields logs,
+figures and a sensible before/after table.
 
 The full 10^6-episode result is checked by `make reproduce`, not here."""
 
@@ -15,8 +16,18 @@ def test_short_reproduction_produces_logs_figures_and_table(tmp_path):
     docs, out = tmp_path / "docs", tmp_path / "runs"
     readme = tmp_path / "README.md"
     readme.write_text("before\n<!-- reproduce:begin -->\nold\n<!-- reproduce:end -->\nafter\n")
-    cmd = [sys.executable, str(ROOT / "scripts" / "reproduce.py"), "--seeds", "0", "1", "--episodes", "3000"]
-    cmd += ["--out", str(out), "--docs", str(docs), "--readme", str(readme), "--world", str(ROOT / "worlds/fig1.yaml")]
+    cmd = [
+        sys.executable,
+        "-m",
+        "pathplan_cli",
+        "reproduce",
+        str(ROOT / "worlds/fig1.yaml"),
+        "--seed",
+        "0",
+        "--seed",
+        "1",
+    ]
+    cmd += ["--episodes", "3000", "--out", str(out), "--docs", str(docs), "--readme", str(readme)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     for seed in (0, 1):
@@ -37,3 +48,17 @@ def test_short_reproduction_produces_logs_figures_and_table(tmp_path):
     firsts = [read_log(out / f"seed-{s}").R[:1500].mean() for s in (0, 1)]
     cell = table.split("| mean R, first 1,500 learning episodes | (Fig. 3, lost) |")[1].splitlines()[0]
     assert cell.strip().startswith(f"{sum(firsts) / 2:.2f} ± ")
+
+
+def _cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "pathplan_cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_reproduce_refuses_a_missing_readme_and_existing_figures_before_any_run(tmp_path):
+    res = _cli("reproduce", "--readme", "nope.md", "--out", "runs", cwd=tmp_path)
+    assert res.returncode == 2 and "--readme nope.md" in res.stderr
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "fig4_weights.png").write_bytes(b"old")
+    res = _cli("reproduce", str(ROOT / "worlds/fig1.yaml"), "--docs", "docs", "--out", "runs", cwd=tmp_path)
+    assert res.returncode == 2 and "fig4_weights.png" in res.stderr and "--force" in res.stderr
+    assert not (tmp_path / "runs").exists() and (tmp_path / "docs" / "fig4_weights.png").read_bytes() == b"old"

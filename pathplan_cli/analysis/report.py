@@ -159,3 +159,30 @@ def table(results: list[SeedResult], bench_seconds: float | None = None, machine
     for r in results:
         lines.append(f"| {r.seed} | " + " | ".join("yes" if ok else "**no**" for ok in r.criteria().values()) + " |")
     return "\n".join(lines) + "\n"
+
+
+def machine() -> str:
+    """Cores, CPU model and Python version of this machine, for the tables' notes."""
+    import os
+    import platform
+
+    model = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    cpu = model or platform.processor() or platform.machine()
+    return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}"
+
+
+def replace_block(text: str, marker: str, block: str) -> tuple[str, bool]:
+    """``text`` with what lies between ``<!-- marker:begin -->`` and ``<!-- marker:end -->`` replaced
+    by ``block``; the flag says whether the markers were found."""
+    import re
+
+    pattern = rf"(<!-- {re.escape(marker)}:begin -->\n).*?(<!-- {re.escape(marker)}:end -->)"
+    new, n = re.subn(pattern, lambda m: m[1] + block + m[2], text, flags=re.S)
+    return new, bool(n)

@@ -20,7 +20,7 @@ import typer.core
 from rich.markup import escape
 
 import pathplan_cli
-from pathplan_cli.cli import bench, inspect, learn, plan, sweep, tune, worlds
+from pathplan_cli.cli import bench, inspect, learn, plan, report, reproduce, sweep, tune, worlds
 from pathplan_cli.cli.console import clip, err, out
 from pathplan_cli.errors import PathplanError
 
@@ -94,6 +94,8 @@ for command in (plan.plan, learn.learn, inspect.evaluate, inspect.plot, inspect.
     app.command()(reports(command))
 app.command()(reports(sweep.sweep))
 app.command()(reports(tune.tune))
+app.command()(reports(reproduce.reproduce))
+app.add_typer(report.group(reports), name="report")
 app.add_typer(worlds.group(reports), name="worlds")
 
 

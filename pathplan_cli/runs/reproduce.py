@@ -83,3 +83,50 @@ def reproduce(
     dirs = prepare(world, experiment, seeds, out, episodes)
     run_jobs(dirs, workers)
     return [summarise(d, window) for d in dirs]
+
+
+DOC_FILES = (
+    "fig3_reward.png",
+    "fig3b_reward_early.png",
+    "fig4_weights.png",
+    "fig5_path_initial.png",
+    "fig6_path_learned.png",
+    "reproduction.md",
+)
+"""What :func:`write_docs` writes into its folder."""
+
+
+def write_docs(
+    results: list[SeedResult], window: int, docs: Path, readme: Path | None, command: str, workers: int
+) -> str:
+    """Figs. 3-6 (Fig. 3 with the band over seeds) into ``docs``, the table into ``docs/reproduction.md``
+    and between the reproduce markers of ``readme``; -> the table."""
+    from pathplan_cli.analysis import plots, report
+    from pathplan_cli.runlog import read_log
+
+    docs.mkdir(parents=True, exist_ok=True)
+    logs = [read_log(r.run_dir) for r in results]
+    n = results[0].episodes
+    before = float(np.mean([r.before["R"] for r in results]))
+    marks = [
+        (0, before, f"this project: R at b = (1,1,1), before learning ({before:.2f})"),
+        (0, findings.PAPER["R_before"], "paper: R before learning (4.35)"),
+        (n, findings.PAPER["R_after"], "paper: R at the end (8.17)"),
+    ]
+    plots.plot_rewards(logs, docs / "fig3_reward.png", window, marks=marks)
+    early = max(n // 50, 10)
+    plots.plot_rewards(logs, docs / "fig3b_reward_early.png", max(early // 40, 1), episodes=early, marks=marks[:2])
+    plots.plot_weights(logs, docs / "fig4_weights.png")
+    first = results[0]
+    plots.plot_paths(logs[0], docs, first.initial, first.final, note=f"seed {first.seed}")
+    where = report.machine()
+    text = report.table(results, machine=where, workers=workers)
+    (docs / "reproduction.md").write_text(
+        "# Reproduction of the paper's Sect. 4\n\n"
+        f"Made by `{command}` ({n:,} episodes per seed, windows of {window:,}) on {where}.\n\n" + text
+    )
+    if readme is not None:
+        new, found = report.replace_block(readme.read_text(), "reproduce", text)
+        if found:
+            readme.write_text(new)
+    return text

@@ -1,0 +1,182 @@
+"""``pathplan report``: the studies of docs/ from finished sweeps (suite, weight-field, team) and tunes."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from pathplan_cli.cli.console import err, out
+from pathplan_cli.cli.outputs import ForceOpt
+from pathplan_cli.errors import PathplanError
+
+DocsOpt = Annotated[Path, typer.Option("--docs", help="Folder the figures and tables go to.")]
+EvalOpt = Annotated[
+    int, typer.Option("--eval", min=1, max=1_000_000, help="Stochastic episodes per run and weights scored.")
+]
+
+
+def _sweep_dir(path: Path) -> Path:
+    if not (path / "summary.csv").is_file():
+        raise PathplanError(f"{path}: not the output of `pathplan sweep` (no summary.csv in it)")
+    return path
+
+
+def _targets(paths: list[Path], force: bool) -> None:
+    """Every file a report writes, checked before any work (an existing one needs --force)."""
+    from pathplan_cli.runs.outputs import check_output
+
+    for p in paths:
+        check_output(p, "--docs" if p.suffix != ".json" else "--json", p.suffix, force)
+
+
+def _write(path: Path, text: str) -> None:
+    from pathplan_cli.runs.outputs import write_via_tmp
+
+    write_via_tmp(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def suite(
+    sweep_dir: Annotated[Path, typer.Argument(help="Output of `pathplan sweep experiments/sweeps/suite.yaml`.")],
+    index: Annotated[Path, typer.Option("--index", help="The suite's index.csv.")] = Path("worlds/suite/index.csv"),
+    docs: DocsOpt = Path("docs"),
+    note: Annotated[str, typer.Option("--note", help="A line on where and when it was run.")] = "",
+    force: ForceOpt = False,
+) -> None:
+    """docs/suite-results.md and docs/suite-gain.png: the gain of learning per world of the suite."""
+    from pathplan_cli.analysis import suite_report as sr
+    from pathplan_cli.runs.outputs import write_via_tmp
+
+    summary = _sweep_dir(sweep_dir) / "summary.csv"
+    if not index.is_file():
+        raise PathplanError(f"--index {index}: no such file")
+    md, png = docs / "suite-results.md", docs / "suite-gain.png"
+    _targets([md, png], force)
+    rows = sr.per_world(summary, index)
+    if not rows:
+        raise PathplanError(f"{summary}: no finished run with a gain")
+    text = sr.document(rows, sr.episodes_of(summary), note)
+    write_via_tmp(png, lambda tmp: sr.figure(rows, tmp))
+    _write(md, text)
+    out.print(text, highlight=False, markup=False, soft_wrap=True)
+
+
+def weight_field(
+    sweep_dir: Annotated[Path, typer.Argument(help="Output of `pathplan sweep experiments/sweeps/weight-field.yaml`.")],
+    docs: DocsOpt = Path("docs"),
+    no_figures: Annotated[bool, typer.Option("--no-figures", help="The tables and report.json only.")] = False,
+    force: ForceOpt = False,
+) -> None:
+    """The weight-field study (docs/weight-field.md): tables printed and in SWEEP/report.md, every number
+    in SWEEP/report.json, the figures into --docs."""
+    from pathplan_cli.analysis import weight_field_report as wf
+
+    sweep_dir = _sweep_dir(sweep_dir)
+    names = ["weight-field-paths.png", "weight-field-learning.png"]
+    names += [f"weight-field-box_and_door-{c}.png" for c in ("4x4", "8x8")]
+    _targets(
+        [sweep_dir / "report.json", sweep_dir / "report.md", *([] if no_figures else [docs / n for n in names])], force
+    )
+    doc = wf.report(sweep_dir)
+    text = wf.markdown(doc)
+    _write(sweep_dir / "report.json", json.dumps(doc, indent=2))
+    _write(sweep_dir / "report.md", text)
+    out.print(text, highlight=False, markup=False, soft_wrap=True)
+    if not no_figures:
+        for f in wf.figures(sweep_dir, docs):
+            out.print(f"wrote {f}", highlight=False)
+
+
+def team(
+    sweep_dirs: Annotated[
+        list[Path], typer.Argument(help="Outputs of `pathplan sweep experiments/sweeps/team*.yaml`.")
+    ],
+    n_eval: EvalOpt = 2000,
+    window: Annotated[
+        int, typer.Option("--window", min=1, help="Episodes per window of the learning curve.")
+    ] = 100_000,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Every run's record (docs/team-results.json).")
+    ] = None,
+    doc: Annotated[Path | None, typer.Option("--doc", help="Markdown file whose markers get the tables.")] = None,
+    marker: Annotated[str, typer.Option("--marker", help="The markers' name: <!-- NAME:begin --> ... end.")] = "team",
+    figures: Annotated[
+        str | None, typer.Option("--figures", help="Draw docs/team_<world>[_SUFFIX]_*.png; '' for no suffix.")
+    ] = None,
+    docs: DocsOpt = Path("docs"),
+    force: ForceOpt = False,
+) -> None:
+    """The team studies (docs/multi-robot.md): each run's team metrics at the initial and learned weights
+    (--eval episodes, evaluation seed 1000 + seed), the deterministic paths, the tables by world and case."""
+    from pathplan_cli.analysis import report as rp
+    from pathplan_cli.analysis import team_report as tr
+
+    dirs = [d for s in sweep_dirs for d in tr.run_dirs(_sweep_dir(s))]
+    if doc is not None:
+        if not doc.is_file():
+            raise PathplanError(f"--doc {doc}: no such file")
+        if not rp.replace_block(doc.read_text(), marker, "")[1]:
+            raise PathplanError(f"--doc {doc}: no <!-- {marker}:begin --> ... <!-- {marker}:end --> markers")
+        if not force:
+            raise PathplanError(f"--doc {doc}: would be rewritten between its markers (pass --force)")
+    if json_out is not None:
+        _targets([json_out], force)
+    results = []
+    for d in dirs:
+        results.append(tr.score(d, n_eval, window))
+        r = results[-1]
+        err.print(
+            f"{r['world']} [{r['case']}] seed {r['seed']}: rr {r['before']['robot_robot_collision_rate']:.3f} -> "
+            f"{r['after']['robot_robot_collision_rate']:.3f}, success {r['before']['success_rate']:.3f} -> "
+            f"{r['after']['success_rate']:.3f}",
+            highlight=False,
+        )
+    seeds = sorted({r["seed"] for r in results})
+    header = (
+        f"Up to {max(r['episodes'] for r in results):,} learning episodes per run (each table says), seeds "
+        f"{', '.join(map(str, seeds))}; each metric over {n_eval:,} stochastic episodes (T = 5) per seed, evaluation "
+        f"seed 1000 + seed, mean ± sd over seeds; `pathplan report team "
+        f"{' '.join(str(s) for s in sweep_dirs)} --eval {n_eval}`.\n\n"
+    )
+    text = header + tr.tables(results)
+    out.print(text, highlight=False, markup=False, soft_wrap=True)
+    if json_out is not None:
+        _write(json_out, json.dumps(results, indent=1))
+    if doc is not None:
+        _write(doc, rp.replace_block(doc.read_text(), marker, text)[0])
+    if figures is not None:
+        for f in tr.figures(results, docs, figures):
+            out.print(f"wrote {f}", highlight=False)
+
+
+def team_outcomes(
+    results: Annotated[Path, typer.Argument(help="A --json file of `pathplan report team`.")] = Path(
+        "docs/team-results-clip.json"
+    ),
+    n_eval: EvalOpt = 2000,
+    b3: Annotated[list[float] | None, typer.Option("--b3", help="What-if: the learned b with b3 set (repeat).")] = None,
+    worlds: Annotated[list[str] | None, typer.Option("--world", help="Only this world (repeat).")] = None,
+) -> None:
+    """What a team's reward pays for each outcome: the runs' evaluation episodes split by outcome."""
+    from pathplan_cli.analysis import team_report as tr
+
+    try:
+        recs = json.loads(results.read_text())
+        recs = [r for r in recs if not worlds or r["world"] in worlds]
+        [(r["run_dir"], r["b_initial"], r["b_learned"], r["seed"]) for r in recs]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise PathplanError(f"{results}: not a --json file of `pathplan report team` ({e})") from None
+    out.print(tr.outcomes(recs, n_eval, b3 or []), highlight=False, markup=False, soft_wrap=True)
+
+
+def group(wrap: Callable[[Callable], Callable]) -> typer.Typer:
+    """The ``report`` command group; ``wrap`` turns library errors into exit code 2."""
+    app = typer.Typer(help="The studies of docs/ from finished sweeps and tunes.", no_args_is_help=True)
+    app.command("suite")(wrap(suite))
+    app.command("weight-field")(wrap(weight_field))
+    app.command("team")(wrap(team))
+    app.command("team-outcomes")(wrap(team_outcomes))
+    return app
