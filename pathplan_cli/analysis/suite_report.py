@@ -112,3 +112,39 @@ def figure(rows: list[dict], png: Path) -> Path:
     fig.savefig(png, dpi=110)
     plt.close(fig)
     return png
+
+
+HEAD = """# Learning on the generated suite: does the paper's method generalise?
+
+`experiments/sweeps/suite.yaml` learns with the paper's rule and constants on
+every world of `worlds/suite/` (50 worlds made by `pathplan worlds generate`,
+see [world-suite.md](world-suite.md)), seeds 0, 1 and 2, {episodes:,} episodes
+per run. For each run, `R_before` is the mean R of the stochastic policy at the
+initial weights b = (1, 1, 1) over 10,000 episodes without learning, and
+`R_last` the mean of the last 10,000 learning episodes; the gain is their
+difference, averaged over the seeds of a world.
+
+Made by:
+
+    .venv/bin/pathplan sweep experiments/sweeps/suite.yaml --out runs/suite --workers 2
+    .venv/bin/pathplan report suite runs/suite
+
+{note}
+
+![gain per world](suite-gain.png)
+
+"""
+
+
+def document(rows: list[dict], episodes: int, note: str = "") -> str:
+    """docs/suite-results.md: what was run, how, then :func:`markdown`."""
+    return HEAD.format(episodes=episodes, note=note) + markdown(rows)
+
+
+def episodes_of(summary_csv: Path) -> int:
+    """The most episodes of a done run in a sweep's ``summary.csv``."""
+    with open(summary_csv, newline="") as f:
+        eps = [int(float(r["episodes"])) for r in csv.DictReader(f) if r["status"] == "done" and r["episodes"]]
+    if not eps:
+        raise PathplanError(f"{summary_csv}: no finished run")
+    return max(eps)

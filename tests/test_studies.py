@@ -1,0 +1,97 @@
+"""The studies of docs/ as commands (`pathplan sweep SPEC`, then `pathplan report ...`) give the values the
+scripts they replaced gave on the same seeds: each expected number below is what the old script printed
+at this reduced size (scripts/weight_field_experiment.py, scripts/team_results.py, scripts/team_perrobot.py),
+recorded before they were removed. The runs are deterministic by seed, so equal values at a small size
+show that the pipeline is the same."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from pathplan_cli.config import load_sweep
+from pathplan_cli.runs.executors import InProcess
+from pathplan_cli.runs.sweep import run_sweep
+from tests.runs_helpers import invoke, refused, snapshot
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def sweep(tmp_path: Path, name: str, text: str) -> Path:
+    spec = tmp_path / f"{name}.yaml"
+    spec.write_text(text)
+    out = tmp_path / f"out-{name}"
+    res = run_sweep(load_sweep(spec), out, InProcess(), plots=False)
+    assert [r.status for r in res.runs] == ["done"] * len(res.runs)
+    return out
+
+
+def test_the_weight_field_report_gives_the_old_scripts_values(tmp_path):
+    out = sweep(
+        tmp_path,
+        "wf",
+        "worlds: [box_and_door]\nepisodes: 2000\n"
+        "grid: {objective.weight_field: [null, {cells: [2, 2]}], learning.seed: [0]}\n",
+    )
+    res = invoke("report", "weight-field", out, "--no-figures")
+    assert res.exit_code == 0, res.output
+    runs = json.loads((out / "report.json").read_text())["runs"]
+    old = {  # scripts/weight_field_experiment.py at --episodes 2000: box_and_door-{global,2x2}-s0
+        "box_and_door/weight_field=None_seed=0": (3.863332176125673, 4.991366607678341, 15, 1, 27.502),
+        "box_and_door/weight_field=cells-2,2_seed=0": (3.8866991112505427, 4.991366607678341, 15, 4, 5.48225),
+    }
+    assert set(runs) == set(old)
+    for name, (R, det_R, first, cells, steps) in old.items():
+        r = runs[name]
+        assert r["mean_R_last_10k"] == pytest.approx(R, abs=1e-12)
+        assert r["deterministic_learned"]["R"] == pytest.approx(det_R, abs=1e-12)
+        assert r["locality"]["first_differing_step"] == first and r["locality"]["first_step_5_apart"] is None
+        assert r["visits"] == {"cells_used": cells, "median_steps_per_used_cell": pytest.approx(steps, abs=1e-12)}
+    assert "| box_and_door | 2x2 | 3.887 ± 0.000 |" in res.output
+
+
+def test_the_team_report_gives_the_old_scripts_values(tmp_path):
+    control = sweep(
+        tmp_path,
+        "control",
+        "worlds: [team_swap]\nexperiment: team\nepisodes: 3000\n"
+        "grid: {objective.interaction: [null], learning.seed: [0]}\n",
+    )
+    perrobot = sweep(
+        tmp_path,
+        "perrobot",
+        "worlds: [team_swap]\nexperiment: team\nepisodes: 3000\n"
+        "grid: {objective.weight_field: [{kind: robot}], learning.seed: [0]}\n",
+    )
+    res = invoke("report", "team", control, perrobot, "--eval", 300, "--window", 1000, "--json", tmp_path / "t.json")
+    assert res.exit_code == 0, res.output
+    c, p = json.loads((tmp_path / "t.json").read_text())
+    # scripts/team_results.py, case "none (control)", and scripts/team_perrobot.py: 3000 episodes, --eval 300
+    assert c["case"] == "experiment team, interaction: none (control)" and c["terms"] == ["goal", "smth", "clsn"]
+    assert c["b_learned"] == pytest.approx([1.1357648385977994, 1.023697691755203, 0.998693544458754], abs=1e-12)
+    assert c["before"]["R"] == pytest.approx(1.7785731660466297, abs=1e-12)
+    assert c["after"]["R"] == pytest.approx(2.3417179691574925, abs=1e-12)
+    assert c["after"]["robot_robot_collision_rate"] == pytest.approx(0.71)
+    assert c["deterministic_after"]["makespan"] == 23 and c["deterministic_after"]["robot_robot_collisions"] == 2
+    assert sum(p["b_learned"], []) == pytest.approx(
+        [
+            *(1.0165679076925787, 1.006831262975928, 1.0061536802578737, 1.0015160963517111),
+            *(1.034189885569561, 1.0108218491029008, 1.0037149660341054, 0.9987459005645243),
+        ],
+        abs=1e-12,
+    )
+    assert p["before"]["R"] == pytest.approx(1.857100117129236, abs=1e-12)
+    assert p["after"]["R"] == pytest.approx(2.0240964965775006, abs=1e-12)
+    assert p["deterministic_after"]["makespan"] == 30
+    # the learning curve is the log's: three windows of 1000, the last ending at the learned weights
+    assert [w["episode"] for w in c["trace"]] == [1000, 2000, 3000]
+    assert c["trace"][-1]["b"] == pytest.approx(c["b_learned"], abs=1e-12)
+
+
+def test_report_commands_refuse_what_is_not_a_finished_sweep(tmp_path):
+    before = snapshot(tmp_path)
+    for sub in ("weight-field", "team", "suite"):
+        refused(invoke("report", sub, tmp_path / "nope"), "nope", "summary.csv")
+    assert snapshot(tmp_path) == before
