@@ -95,3 +95,36 @@ def test_report_commands_refuse_what_is_not_a_finished_sweep(tmp_path):
     for sub in ("weight-field", "team", "suite"):
         refused(invoke("report", sub, tmp_path / "nope"), "nope", "summary.csv")
     assert snapshot(tmp_path) == before
+    spec = tmp_path / "t.yaml"
+    spec.write_text("methods: [cma]\nseeds: [0]\ncases: [{name: a, worlds: suite9, budgets: [100]}]\n")
+    refused(invoke("report", "tuning", spec, "--out", tmp_path / "o", "--force"), "t.yaml", "cases[0].worlds", "suite9")
+    spec.write_text("methods: [annealing]\nseeds: [0]\ncases: [{name: a, worlds: [fig1], budgets: [100]}]\n")
+    refused(invoke("report", "tuning", spec, "--out", tmp_path / "o", "--force"), "t.yaml", "methods")
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_tuning_study_gives_the_old_scripts_tunes_and_fills_the_doc(tmp_path):
+    spec = tmp_path / "tuning.yaml"
+    spec.write_text(
+        f"methods: [reinforce, cma]\nseeds: [0]\n"
+        f"cases:\n  - {{name: fig1, worlds: [{ROOT / 'worlds/fig1.yaml'}], budgets: [2000], holdout: 500}}\n"
+    )
+    doc = tmp_path / "tuning.md"
+    doc.write_text("intro\n<!-- tune:begin -->\nold\n<!-- tune:end -->\nafter\n")
+    res = invoke("report", "tuning", spec, "--out", tmp_path / "t", "--doc", doc, "--docs", tmp_path)
+    refused(res, "--force")  # the doc is rewritten: only with --force
+    res = invoke("report", "tuning", spec, "--out", tmp_path / "t", "--doc", doc, "--docs", tmp_path, "--force")
+    assert res.exit_code == 0, res.output
+    # scripts/tune_comparison.py with fig1 at budget 2000, held-out 500, seed 0
+    old = {
+        "fig1/2000/reinforce-s0": ([0.9346587218507106, 0.8810743016638317, 1.194897661285262], 7.761388946904664),
+        "fig1/2000/cma-s0": ([5.87265217687054, 1.3320736214384867, 45.64105055112616], 9.373664209881596),
+        "fig1/fixed-s0": (None, 4.517156368309047),
+    }
+    for d, (w, R) in old.items():
+        got = json.loads((tmp_path / "t" / d / "result.json").read_text())
+        assert got["holdout"]["R"] == pytest.approx(R, abs=1e-12)
+        assert w is None or got["weights"] == pytest.approx(w, abs=1e-12)
+    text = doc.read_text()
+    assert text.startswith("intro\n<!-- tune:begin -->\n### fig1") and text.endswith("<!-- tune:end -->\nafter\n")
+    assert "| fig1 | 2,000 | cma | 9.37 |" in text and (tmp_path / "tuning-fig1-2000.png").stat().st_size > 10_000

@@ -172,6 +172,70 @@ def team_outcomes(
     out.print(tr.outcomes(recs, n_eval, b3 or []), highlight=False, markup=False, soft_wrap=True)
 
 
+def tuning(
+    spec: Annotated[Path, typer.Argument(help="A study of tunes (experiments/sweeps/tuning.yaml).")],
+    out_dir: Annotated[Path, typer.Option("--out", "-o", help="The study's tunes.")] = Path("runs/tune-comparison"),
+    doc: Annotated[Path, typer.Option("--doc", help="Markdown file whose tune markers get the tables.")] = Path(
+        "docs/tuning.md"
+    ),
+    docs: DocsOpt = Path("docs"),
+    no_run: Annotated[bool, typer.Option("--no-run", help="Report the tunes there are; run none.")] = False,
+    force: ForceOpt = False,
+) -> None:
+    """Run every tune of the study not yet finished (one at a time, resumable), then write its tables
+    between the tune markers of --doc and its figures into --docs."""
+    import hashlib
+    import os
+    import platform
+    import time
+
+    from pathplan_cli.analysis import report as rp
+    from pathplan_cli.analysis import tune_report as tr
+    from pathplan_cli.cli.learn import StopFlag
+    from pathplan_cli.config.sweep import load_tune_study
+    from pathplan_cli.runs import tune_study
+
+    study = load_tune_study(spec)
+    if not doc.is_file():
+        raise PathplanError(f"--doc {doc}: no such file")
+    if not rp.replace_block(doc.read_text(), "tune", "")[1]:
+        raise PathplanError(f"--doc {doc}: no <!-- tune:begin --> ... <!-- tune:end --> markers")
+    if not force:
+        raise PathplanError(
+            f"--doc {doc}: would be rewritten between its markers, figures in {docs} replaced (pass --force)"
+        )
+    if not no_run:
+
+        def done(d: Path, res, total: float) -> None:
+            err.print(
+                f"{time.strftime('%H:%M:%S')} {d.relative_to(out_dir)}: R {res.holdout['R']:.3f} used {res.used} "
+                f"tune {res.wall_seconds:.1f}s total {total:.1f}s load {os.getloadavg()[0]:.2f}",
+                highlight=False,
+            )
+
+        with StopFlag() as stop:
+            tune_study.run_study(study, out_dir, done, stop)
+        if stop():
+            err.print("interrupted: run the same command again to finish the study")
+            raise typer.Exit(130)
+    recs = tr.records(out_dir)
+    if not recs:
+        raise PathplanError(f"--out {out_dir}: no finished tune to report")
+    tr.fill_rates(recs, out_dir)
+    fig1 = next((f for g in study.groups for f in g.files if Path(f).stem == "fig1" and Path(f).is_file()), None)
+    sha = f" {os.path.relpath(fig1)} sha256 `{hashlib.sha256(Path(fig1).read_bytes()).hexdigest()}`." if fig1 else ""
+    footer = (
+        f"Tunes: {len(recs)}.{sha} Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+        f"{platform.python_version()}; written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.\n"
+    )
+    together = list(dict.fromkeys(g.name for g in study.groups if len(g.files) > 1 or "/" not in g.name))
+    alone = next((g.name.split("/")[0] for g in study.groups if "/" in g.name), None)
+    text, files = tr.study_document(recs, together, tuple(study.spec.methods), docs, footer, alone)
+    _write(doc, rp.replace_block(doc.read_text(), "tune", text)[0])
+    out.print(text, highlight=False, markup=False, soft_wrap=True)
+    out.print("wrote " + ", ".join(str(f) for f in [doc, *files]), highlight=False, soft_wrap=True)
+
+
 def group(wrap: Callable[[Callable], Callable]) -> typer.Typer:
     """The ``report`` command group; ``wrap`` turns library errors into exit code 2."""
     app = typer.Typer(help="The studies of docs/ from finished sweeps and tunes.", no_args_is_help=True)
@@ -179,4 +243,5 @@ def group(wrap: Callable[[Callable], Callable]) -> typer.Typer:
     app.command("weight-field")(wrap(weight_field))
     app.command("team")(wrap(team))
     app.command("team-outcomes")(wrap(team_outcomes))
+    app.command("tuning")(wrap(tuning))
     return app

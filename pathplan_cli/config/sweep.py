@@ -25,7 +25,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
@@ -231,3 +231,75 @@ def load_sweep(path: str | Path) -> Sweep:
         clash = next(n for n in names if names.count(n) > 1)
         raise PathplanError(f"{source}: two runs would share the directory {clash!r}; use values that print apart")
     return Sweep(spec, path, keys, points)
+
+
+# ---------------------------------------------------------------------- a study of tunes
+class TuneCase(_Strict):
+    """Tunes of one set of worlds: every method and seed of the study at each budget."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$")]
+    """Names the case's folder of the study's output."""
+    worlds: str | Annotated[list[str], Field(min_length=1)]
+    """World files (relative to the spec's folder) or bundled names, or the name of a ``world_sets`` entry."""
+    each: bool = False
+    """Tune each world alone (a folder ``<name>/<world>`` each) instead of all together."""
+    budgets: Annotated[list[Annotated[int, Field(gt=0, strict=True)]], Field(min_length=1)]
+    holdout: Annotated[int, Field(gt=0, strict=True)] = 10_000
+    """Held-out episodes per world per scored weight vector."""
+    n: Annotated[int, Field(gt=0, strict=True)] = 100
+    """Episodes per world per score of the black-box tuners."""
+
+
+class TuneStudySpec(_Strict):
+    """The file as written (``experiments/sweeps/tuning.yaml``)."""
+
+    name: str = "tuning"
+    description: str = ""
+    experiment: str = "paper"
+    methods: Annotated[list[Literal["reinforce", "random", "cma", "tpe"]], Field(min_length=1)]
+    seeds: Annotated[list[Annotated[int, Field(ge=0, strict=True)]], Field(min_length=1)]
+    world_sets: dict[str, Annotated[list[str], Field(min_length=1)]] = {}
+    cases: Annotated[list[TuneCase], Field(min_length=1)]
+
+
+@dataclass(frozen=True)
+class TuneGroup:
+    """One set of worlds tuned together: its folder under the study's output, its files and settings."""
+
+    name: str
+    files: list[str]
+    budgets: list[int]
+    holdout: int
+    n: int
+
+
+@dataclass(frozen=True)
+class TuneStudy:
+    spec: TuneStudySpec
+    source: Path
+    experiment: Experiment
+    groups: list[TuneGroup]
+    """In the order run."""
+
+
+def load_tune_study(path: str | Path) -> TuneStudy:
+    """Read and validate a tune study: every world and the experiment loaded, every name resolved."""
+    path = Path(path)
+    source = str(path)
+    spec = parse(TuneStudySpec, read_yaml(path), source)
+    base = path.parent
+    exp = _experiment(SweepSpec(worlds=["-"], experiment=spec.experiment), base, source)
+    groups = []
+    for i, case in enumerate(spec.cases):
+        names = case.worlds
+        if isinstance(names, str):
+            if names not in spec.world_sets:
+                raise PathplanError(f"{source}: `cases[{i}].worlds`: no world set {names!r} in `world_sets`")
+            names = spec.world_sets[names]
+        files = _world_files(SweepSpec(worlds=names), base, f"{source}: `cases[{i}]`")
+        _worlds(files, f"{source}: `cases[{i}]`")
+        if case.each:
+            groups += [TuneGroup(f"{case.name}/{Path(f).stem}", [f], case.budgets, case.holdout, case.n) for f in files]
+        else:
+            groups.append(TuneGroup(case.name, files, case.budgets, case.holdout, case.n))
+    return TuneStudy(spec, path, exp, groups)
