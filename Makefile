@@ -33,8 +33,8 @@ test: $(DEV)
 	$(BIN)/python -m pytest
 
 lint: $(DEV)
-	$(BIN)/ruff check pathplan_cli tests benchmarks
-	$(BIN)/ruff format --check pathplan_cli tests benchmarks
+	$(BIN)/ruff check pathplan_cli tests benchmarks scripts
+	$(BIN)/ruff format --check pathplan_cli tests benchmarks scripts
 	$(BIN)/lint-imports --no-cache
 
 bench: $(STAMP)

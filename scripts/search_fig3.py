@@ -31,24 +31,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from world_family import family, perturb, sample_room  # noqa: E402
-
-from pathplan_cli import fast  # noqa: E402
-from pathplan_cli.analysis import findings as fd  # noqa: E402
-from pathplan_cli.analysis.stats import expected_update  # noqa: E402
-from pathplan_cli.config import World, load_experiment, parse  # noqa: E402
-from pathplan_cli.core.objective import Scene  # noqa: E402
-from pathplan_cli.learn import evaluate  # noqa: E402
-from pathplan_cli.learn import reinforce as learn  # noqa: E402
+from pathplan_cli import fast
+from pathplan_cli.analysis import findings as fd
+from pathplan_cli.analysis.stats import expected_update
+from pathplan_cli.config import World, load_experiment, parse
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.learn import evaluate
+from pathplan_cli.learn import reinforce as learn
+from pathplan_cli.worldgen.family import family, perturb, sample_room
 
 EXPERIMENT = "experiments/paper.yaml"
 B0 = np.array([1.0, 1.0, 1.0])

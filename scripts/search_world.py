@@ -28,24 +28,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from world_family import family, perturb, sample_params  # noqa: E402
-
-from pathplan_cli import fast as kernels  # noqa: E402
-from pathplan_cli.analysis import findings as sc  # noqa: E402
-from pathplan_cli.analysis.stats import expected_update, window_means  # noqa: E402
-from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse  # noqa: E402
-from pathplan_cli.core.objective import Scene  # noqa: E402
-from pathplan_cli.learn import evaluate  # noqa: E402
-from pathplan_cli.learn import reinforce as learn  # noqa: E402
+from pathplan_cli import fast as kernels
+from pathplan_cli.analysis import findings as sc
+from pathplan_cli.analysis.stats import expected_update, window_means
+from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse
+from pathplan_cli.core.objective import Scene
+from pathplan_cli.learn import evaluate
+from pathplan_cli.learn import reinforce as learn
+from pathplan_cli.worldgen.family import family, perturb, sample_params
 
 EXPERIMENT = "experiments/paper.yaml"
 

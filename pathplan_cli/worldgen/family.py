@@ -1,5 +1,5 @@
-"""The parametrised families of candidate worlds that scripts/search_world.py and scripts/search_fig3.py
-search (docs/world-search.md).
+"""The parametrised families of candidate worlds of the Fig. 1 search (docs/world-search.md:
+scripts/search_world.py and scripts/search_fig3.py).
 
 A member is a dict of parameters; :func:`family` turns it into a world dict (YAML-ready),
 :func:`sample_params` draws one at random (the first search's square rooms), :func:`sample_room` one of
