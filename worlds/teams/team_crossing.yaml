@@ -6,7 +6,7 @@
 #   at another robot's start; none arrives, no collision.
 # - unlearned, stochastic (T = 5, 2,000 episodes, 3 seeds): success 0.01,
 #   robot-robot collision rate 0.30.
-# - learned (10^6 episodes, scripts/team_results.py): seeds 0 and 2 arrive
+# - learned (10^6 episodes, experiments/sweeps/team*.yaml, docs/multi-robot.md): seeds 0 and 2 arrive
 #   (all arrive in every episode) by learning b_rep -> 0 and b1 -> 4 to 4.7:
 #   robot-robot collision rates 0.27 and 0.56; seed 1 drives b3 below 0 and
 #   dies. The deterministic path at seed 0's learned b: all arrive at t = 21,

@@ -8,7 +8,7 @@
 #   (two robot-robot collisions) and pass through each other.
 # - unlearned, stochastic (T = 5, 2,000 episodes, 3 seeds): success 0.05,
 #   robot-robot collision rate 0.11 (0.65 without the repulsion term).
-# - learned (10^6 episodes, scripts/team_results.py): seed 0 learns to pass
+# - learned (10^6 episodes, experiments/sweeps/team*.yaml, docs/multi-robot.md): seed 0 learns to pass
 #   (success 0.95, robot-robot collisions 0.046, b_rep 1 -> 2.2), seeds 1 and
 #   2 drive b3 below 0 and die against the walls (docs/multi-robot.md). The
 #   deterministic path at seed 0's learned b deadlocks in the middle, touching.

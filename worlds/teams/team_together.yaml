@@ -6,7 +6,7 @@
 #   with each other), and arrive at t = 24.
 # - unlearned, stochastic (T = 5, 2,000 episodes, 3 seeds): success 0.03,
 #   robot-robot collision rate 0.89 (nothing keeps them apart).
-# - learned (10^6 episodes, scripts/team_results.py): every seed the same:
+# - learned (10^6 episodes, experiments/sweeps/team*.yaml, docs/multi-robot.md): every seed the same:
 #   all arrive, success 0.35, robot-robot collisions 0.33, b_att 0.1 -> -0.04:
 #   the reward has no term for keeping together, and learning turns the
 #   attraction slightly into a repulsion. The deterministic path at seed 0's
