@@ -50,6 +50,7 @@ def test_the_weight_field_report_gives_the_old_scripts_values(tmp_path):
         assert r["locality"]["first_differing_step"] == first and r["locality"]["first_step_5_apart"] is None
         assert r["visits"] == {"cells_used": cells, "median_steps_per_used_cell": pytest.approx(steps, abs=1e-12)}
     assert "| box_and_door | 2x2 | 3.887 ± 0.000 |" in res.output
+    refused(invoke("report", "team", out), "one robot")  # each report refuses the other's runs
 
 
 def test_the_team_report_gives_the_old_scripts_values(tmp_path):
@@ -88,6 +89,7 @@ def test_the_team_report_gives_the_old_scripts_values(tmp_path):
     # the learning curve is the log's: three windows of 1000, the last ending at the learned weights
     assert [w["episode"] for w in c["trace"]] == [1000, 2000, 3000]
     assert c["trace"][-1]["b"] == pytest.approx(c["b_learned"], abs=1e-12)
+    refused(invoke("report", "weight-field", control, "--no-figures"), "team")
 
 
 def test_report_commands_refuse_what_is_not_a_finished_sweep(tmp_path):

@@ -97,11 +97,13 @@ def trace(run_dir: Path, window: int) -> list[dict]:
 
 def score(run_dir: Path, n_eval: int, window: int = 100_000) -> dict:
     """One run: the record of docs/team-results.json."""
-    from pathplan_cli.core.team import TeamScene, team_rollout
+    from pathplan_cli.core.team import TeamScene, is_team, team_rollout
     from pathplan_cli.learn.runner import runner_for
     from pathplan_cli.learn.team_metrics import describe_team, team_episodes, team_stats
 
     world, exp = _inputs(run_dir)
+    if not is_team(world, exp):
+        raise PathplanError(f"{run_dir}: a run of one robot, not of a team (a sweep of a team*.yaml spec)")
     team = TeamScene.build(world, exp)
     runner, _ = runner_for(team, exp)
     b0, b, wall = _weights(run_dir)

@@ -45,7 +45,9 @@ def groups(out: Path) -> dict[tuple[str, str], list[Path]]:
     found: dict[tuple[str, str], list[tuple[int, Path]]] = {}
     for r in rows:
         d = Path(r["run_dir"]) if Path(r["run_dir"]).is_dir() else out / r["name"]
-        _, e = _inputs(d)
+        w, e = _inputs(d)
+        if w.robots is not None or e.objective.interaction is not None:
+            raise PathplanError(f"{d}: a team's run; the weight-field study is of one robot (`pathplan report team`)")
         found.setdefault((r["world"], field_name(e)), []).append((e.learning.seed, d))
     order = {"global": 0}
     key = lambda k: (list(dict.fromkeys(w for w, _ in found)).index(k[0]), order.get(k[1], 1), _cells(k[1]))  # noqa: E731
