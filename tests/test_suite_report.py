@@ -19,11 +19,11 @@ def tables(tmp_path):
     summary, index = tmp_path / "summary.csv", tmp_path / "index.csv"
     with open(summary, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["name", "world", "status", "R_before", "R_last", "gain", "collision_rate"])
+        w.writerow(["name", "world", "status", "episodes", "R_before", "R_last", "gain", "collision_rate"])
         for world, seeds in GAINS.items():
             for k, (a, b) in enumerate(seeds):
-                w.writerow([f"seed={k}", world, "done", a, b, b - a, 0.1])
-        w.writerow(["seed=9", "suite-000", "failed", "", "", "", ""])  # a failed run is left out
+                w.writerow([f"seed={k}", world, "done", 100000, a, b, b - a, 0.1])
+        w.writerow(["seed=9", "suite-000", "failed", "", "", "", "", ""])  # a failed run is left out
     with open(index, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["file", *METRICS])
@@ -52,3 +52,22 @@ def test_markdown_counts_and_correlation(tables, tmp_path):
 def test_rank_correlation_by_hand():
     assert rank_correlation(np.array([1, 2, 3, 4]), np.array([10, 20, 30, 40])) == pytest.approx(1.0)
     assert rank_correlation(np.array([1, 2, 3, 4]), np.array([4, 3, 2, 1])) == pytest.approx(-1.0)
+
+
+def test_report_suite_writes_the_page_with_its_command_and_replaces_it_only_with_force(tables, tmp_path):
+    from tests.runs_helpers import invoke, refused, snapshot
+
+    summary, index = tables
+    docs = tmp_path / "docs"
+    res = invoke("report", "suite", tmp_path, "--index", index, "--docs", docs)
+    assert res.exit_code == 0, res.output
+    page = (docs / "suite-results.md").read_text()
+    assert "pathplan report suite runs/suite" in page and "100,000 episodes" in page
+    assert "**1 of 3** worlds; it lowers it on 1" in page  # suite-000 up, suite-002 down (GAINS)
+    assert (docs / "suite-gain.png").stat().st_size > 10_000
+    before = snapshot(docs)
+    refused(invoke("report", "suite", tmp_path, "--index", index, "--docs", docs), "suite-results.md", "--force")
+    refused(invoke("report", "suite", tmp_path, "--index", tmp_path / "no.csv", "--docs", docs), "--index", "no.csv")
+    assert snapshot(docs) == before
+    res = invoke("report", "suite", tmp_path, "--index", index, "--docs", docs, "--force", "--note", "here, today")
+    assert res.exit_code == 0 and "here, today" in (docs / "suite-results.md").read_text()

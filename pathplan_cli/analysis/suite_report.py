@@ -144,7 +144,7 @@ def document(rows: list[dict], episodes: int, note: str = "") -> str:
 def episodes_of(summary_csv: Path) -> int:
     """The most episodes of a done run in a sweep's ``summary.csv``."""
     with open(summary_csv, newline="") as f:
-        eps = [int(float(r["episodes"])) for r in csv.DictReader(f) if r["status"] == "done" and r["episodes"]]
+        eps = [int(float(r["episodes"])) for r in csv.DictReader(f) if r["status"] == "done" and r.get("episodes")]
     if not eps:
         raise PathplanError(f"{summary_csv}: no finished run")
     return max(eps)

@@ -25,12 +25,12 @@ def _sweep_dir(path: Path) -> Path:
     return path
 
 
-def _targets(paths: list[Path], force: bool) -> None:
+def _targets(paths: list[Path], flag: str, force: bool) -> None:
     """Every file a report writes, checked before any work (an existing one needs --force)."""
     from pathplan_cli.runs.outputs import check_output
 
     for p in paths:
-        check_output(p, "--docs" if p.suffix != ".json" else "--json", p.suffix, force)
+        check_output(p, flag, p.suffix, force)
 
 
 def _write(path: Path, text: str) -> None:
@@ -54,7 +54,7 @@ def suite(
     if not index.is_file():
         raise PathplanError(f"--index {index}: no such file")
     md, png = docs / "suite-results.md", docs / "suite-gain.png"
-    _targets([md, png], force)
+    _targets([md, png], "--docs", force)
     rows = sr.per_world(summary, index)
     if not rows:
         raise PathplanError(f"{summary}: no finished run with a gain")
@@ -77,9 +77,8 @@ def weight_field(
     sweep_dir = _sweep_dir(sweep_dir)
     names = ["weight-field-paths.png", "weight-field-learning.png"]
     names += [f"weight-field-box_and_door-{c}.png" for c in ("4x4", "8x8")]
-    _targets(
-        [sweep_dir / "report.json", sweep_dir / "report.md", *([] if no_figures else [docs / n for n in names])], force
-    )
+    _targets([sweep_dir / "report.json", sweep_dir / "report.md"], "SWEEP", force)
+    _targets([] if no_figures else [docs / n for n in names], "--docs", force)
     doc = wf.report(sweep_dir)
     text = wf.markdown(doc)
     _write(sweep_dir / "report.json", json.dumps(doc, indent=2))
@@ -123,7 +122,7 @@ def team(
         if not force:
             raise PathplanError(f"--doc {doc}: would be rewritten between its markers (pass --force)")
     if json_out is not None:
-        _targets([json_out], force)
+        _targets([json_out], "--json", force)
     results = []
     for d in dirs:
         results.append(tr.score(d, n_eval, window))
