@@ -66,8 +66,12 @@ def test_the_team_report_gives_the_old_scripts_values(tmp_path):
         "worlds: [team_swap]\nexperiment: team\nepisodes: 3000\n"
         "grid: {objective.weight_field: [{kind: robot}], learning.seed: [0]}\n",
     )
-    res = invoke("report", "team", control, perrobot, "--eval", 300, "--window", 1000, "--json", tmp_path / "t.json")
+    args = ["report", "team", control, perrobot, "--eval", 300, "--window", 1000, "--json", tmp_path / "t.json"]
+    res = invoke(*args, "--figures", "s", "--docs", tmp_path / "fig")
     assert res.exit_code == 0, res.output
+    figures = sorted(p.name for p in (tmp_path / "fig").iterdir())
+    assert figures == ["team_swap_s_learned.png"] and (tmp_path / "fig" / figures[0]).stat().st_size > 10_000
+    refused(invoke(*args), "t.json", "--force")  # refused before any scoring
     c, p = json.loads((tmp_path / "t.json").read_text())
     # scripts/team_results.py, case "none (control)", and scripts/team_perrobot.py: 3000 episodes, --eval 300
     assert c["case"] == "experiment team, interaction: none (control)" and c["terms"] == ["goal", "smth", "clsn"]

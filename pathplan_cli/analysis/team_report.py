@@ -179,6 +179,13 @@ def tables(results: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def figure_files(run_dirs: list[Path], docs: Path, suffix: str = "") -> list[Path]:
+    """The files :func:`figures` writes for these runs."""
+    names = dict.fromkeys(_inputs(d)[0].name.removeprefix("team_") for d in run_dirs)
+    tags = ("learned",) if suffix else ("initial", "learned")
+    return [docs / f"team_{n}{f'_{suffix}' if suffix else ''}_{t}.png" for n in names for t in tags]
+
+
 def figures(results: list[dict], docs: Path, suffix: str = "") -> list[Path]:
     """The deterministic paths of each world's first run at the initial weights (without ``suffix``
     only) and at the learned ones -> ``docs/team_<world>[_suffix]_{initial,learned}.png``."""
@@ -186,6 +193,7 @@ def figures(results: list[dict], docs: Path, suffix: str = "") -> list[Path]:
     from pathplan_cli.core.team import TeamScene, team_rollout
 
     made = []
+    docs.mkdir(parents=True, exist_ok=True)
     for world_name in dict.fromkeys(r["world"] for r in results):
         r = min((r for r in results if r["world"] == world_name), key=lambda r: r["seed"])
         world, exp = _inputs(Path(r["run_dir"]))

@@ -123,6 +123,8 @@ def team(
             raise PathplanError(f"--doc {doc}: would be rewritten between its markers (pass --force)")
     if json_out is not None:
         _targets([json_out], "--json", force)
+    if figures is not None:
+        _targets(tr.figure_files(dirs, docs, figures), "--figures", force)
     results = []
     for d in dirs:
         results.append(tr.score(d, n_eval, window))
