@@ -197,6 +197,7 @@ def tuning(
     from pathplan_cli.runs import tune_study
 
     study = load_tune_study(spec)
+    tune_study.check_study(study, out_dir)
     if not doc.is_file():
         raise PathplanError(f"--doc {doc}: no such file")
     if not rp.replace_block(doc.read_text(), "tune", "")[1]:

@@ -18,7 +18,8 @@ from pathlib import Path
 
 from pathplan_cli import config
 from pathplan_cli.config.sweep import TuneStudy
-from pathplan_cli.learn.scoring import Worlds
+from pathplan_cli.errors import PathplanError
+from pathplan_cli.learn.scoring import Worlds, start_weights
 from pathplan_cli.runs import tune as tn
 
 
@@ -34,6 +35,20 @@ def tune_dirs(study: TuneStudy, out: Path) -> list[tuple[Path, list[str], tn.Spe
                     if all(d != t[0] for t in todo):
                         todo.append((d, g.files, spec))
     return todo
+
+
+def check_study(study: TuneStudy, out: Path) -> None:
+    """Every tune's options checked as ``pathplan tune`` checks them, before the first tune runs;
+    an error names the spec and the tune."""
+    x0: dict[tuple[str, ...], object] = {}
+    for d, files, spec in tune_dirs(study, out):
+        key = tuple(files)
+        if key not in x0:
+            x0[key] = start_weights([config.load_world(f) for f in files], study.experiment)
+        try:
+            tn.check(spec, len(files), x0[key])
+        except PathplanError as err:
+            raise PathplanError(f"{study.source}: the tune {d.relative_to(out)}: {err}") from None
 
 
 def run_study(
