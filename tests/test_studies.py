@@ -136,3 +136,28 @@ def test_the_tuning_study_gives_the_old_scripts_tunes_and_fills_the_doc(tmp_path
     text = doc.read_text()
     assert text.startswith("intro\n<!-- tune:begin -->\n### fig1") and text.endswith("<!-- tune:end -->\nafter\n")
     assert "| fig1 | 2,000 | cma | 9.37 |" in text and (tmp_path / "tuning-fig1-2000.png").stat().st_size > 10_000
+
+
+def test_the_study_specs_load_and_make_the_runs_the_docs_report(tmp_path):
+    from pathplan_cli.config.sweep import load_tune_study
+    from pathplan_cli.runs.tune_study import tune_dirs
+
+    specs = ROOT / "experiments" / "sweeps"
+    runs = {"weight-field": 24, "team": 6, "team-together": 3, "team-control": 3, "team-safe": 6, "team-clip": 6}
+    runs["team-perrobot"] = 6
+    for name, n in runs.items():
+        sw = load_sweep(specs / f"{name}.yaml")
+        assert len(sw.points) == n and {p.experiment.learning.seed for p in sw.points} == {0, 1, 2}, name
+    assert {p.experiment.learning.episodes for p in load_sweep(specs / "team-safe.yaml").points} == {200_000}
+    # docs/tuning.md: "393 tunes"; the 20 suite worlds at ranks round(linspace(0, 49, 20)) of index.csv
+    study = load_tune_study(specs / "tuning.yaml")
+    assert len(tune_dirs(study, tmp_path)) == 393
+    import csv
+
+    import numpy as np
+
+    with open(ROOT / "worlds/suite/index.csv") as f:
+        rows = sorted(csv.DictReader(f), key=lambda r: int(r["difficulty_rank"]))
+    ranks = np.round(np.linspace(0, len(rows) - 1, 20)).astype(int)
+    suite20 = next(g for g in study.groups if g.name == "suite20")
+    assert [Path(f).name for f in suite20.files] == [rows[k]["file"] for k in ranks]
