@@ -32,12 +32,14 @@ def tables(tmp_path):
     summary, index = tmp_path / "summary.csv", tmp_path / "index.csv"
     with open(summary, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["name", "world", "status", "R_before", "R_last", "gain", "collision_rate", "arrival_time_last"])
+        w.writerow(
+            ["name", "world", "status", "episodes", "R_before", "R_last", "gain", "collision_rate", "arrival_time_last"]
+        )
         for world, seeds in GAINS.items():
             for k, (a, b) in enumerate(seeds):
-                w.writerow([f"seed={k}", world, "done", a, b, b - a, 0.1, 17 + k])
+                w.writerow([f"seed={k}", world, "done", 100000, a, b, b - a, 0.1, 17 + k])
             (tmp_path / f"{world}.yaml").write_text(WALL.replace("wall", world))
-        w.writerow(["seed=9", "suite-000", "failed", "", "", "", ""])  # a failed run is left out
+        w.writerow(["seed=9", "suite-000", "failed", "", "", "", "", "", ""])  # a failed run is left out
     with open(index, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["file", *METRICS])
@@ -73,3 +75,22 @@ def test_the_table_sets_the_arrival_time_against_the_lower_bound(tables):
     assert [r["lower_bound"] for r in rows] == [16, 16, 16]  # the hand count of WALL
     assert rows[0]["arrival_time"] == pytest.approx(18.0)  # the mean of 17, 18, 19 over the seeds
     assert "| 0.100 | 18.0 | 16 |" in markdown(rows)
+
+
+def test_report_suite_writes_the_page_with_its_command_and_replaces_it_only_with_force(tables, tmp_path):
+    from tests.runs_helpers import invoke, refused, snapshot
+
+    summary, index = tables
+    docs = tmp_path / "docs"
+    res = invoke("report", "suite", tmp_path, "--index", index, "--docs", docs)
+    assert res.exit_code == 0, res.output
+    page = (docs / "suite-results.md").read_text()
+    assert "pathplan report suite runs/suite" in page and "100,000 episodes" in page
+    assert "**1 of 3** worlds; it lowers it on 1" in page  # suite-000 up, suite-002 down (GAINS)
+    assert (docs / "suite-gain.png").stat().st_size > 10_000
+    before = snapshot(docs)
+    refused(invoke("report", "suite", tmp_path, "--index", index, "--docs", docs), "suite-results.md", "--force")
+    refused(invoke("report", "suite", tmp_path, "--index", tmp_path / "no.csv", "--docs", docs), "--index", "no.csv")
+    assert snapshot(docs) == before
+    res = invoke("report", "suite", tmp_path, "--index", index, "--docs", docs, "--force", "--note", "here, today")
+    assert res.exit_code == 0 and "here, today" in (docs / "suite-results.md").read_text()

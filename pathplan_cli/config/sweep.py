@@ -9,6 +9,9 @@
     zip:                               # ... times each group of these, advanced together
       - {policy.temperature: [2, 5], learning.epsilon: [1.0e-5, 2.0e-5]}
 
+An optional section (``objective.weight_field``, ``objective.interaction``) may be
+swept whole: each value ``null`` (the section absent) or a mapping of the section.
+
 :func:`load_sweep` resolves it into a :class:`Sweep`: the worlds loaded and
 valid, one validated :class:`Point` per run. Every error names the spec file.
 """
@@ -22,7 +25,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
@@ -93,7 +96,7 @@ def _check_key(key: str, source: str) -> None:
             raise PathplanError(f"{source}: `{'.'.join(parts[: i + 1])}` is a value, it has no `{parts[i + 1]}`")
         if i == len(parts) - 1 and is_model:
             raise PathplanError(f"{source}: `{key}` is a section; sweep one of its keys: {', '.join(ann.model_fields)}")
-        if is_model:
+        if is_model:  # an optional section (weight_field, interaction) is a value: null or a mapping
             model = ann
 
 
@@ -108,7 +111,7 @@ def _world_files(spec: SweepSpec, base: Path, source: str) -> list[str]:
             files.extend(found)
         else:
             local = base / entry
-            files.append(str(local) if local.exists() else entry)
+            files.append(str(local) if local.is_file() else entry)
     seen: dict[str, str] = {}
     for f in files:
         stem = Path(f).stem
@@ -134,7 +137,7 @@ def _experiment(spec: SweepSpec, base: Path, source: str) -> Experiment:
         return parse(Experiment, spec.experiment, f"{source}: experiment")
     local = base / spec.experiment
     try:
-        return load_experiment(local if local.exists() else spec.experiment)
+        return load_experiment(local if local.is_file() else spec.experiment)
     except PathplanError as err:
         raise PathplanError(f"{source}: `experiment`: {err}") from None
 
@@ -190,6 +193,8 @@ def _with(exp: Experiment, params: dict[str, Any], episodes: int | None, where: 
 
 
 def _fmt(v: Any) -> str:
+    if isinstance(v, dict):  # an optional section swept whole: its keys and values
+        return ",".join(f"{k}-{_fmt(x)}" for k, x in v.items()) or "default"
     if isinstance(v, list | tuple):
         return ",".join(_fmt(x) for x in v)
     if isinstance(v, float):
@@ -226,3 +231,75 @@ def load_sweep(path: str | Path) -> Sweep:
         clash = next(n for n in names if names.count(n) > 1)
         raise PathplanError(f"{source}: two runs would share the directory {clash!r}; use values that print apart")
     return Sweep(spec, path, keys, points)
+
+
+# ---------------------------------------------------------------------- a study of tunes
+class TuneCase(_Strict):
+    """Tunes of one set of worlds: every method and seed of the study at each budget."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$")]
+    """Names the case's folder of the study's output."""
+    worlds: str | Annotated[list[str], Field(min_length=1)]
+    """World files (relative to the spec's folder) or bundled names, or the name of a ``world_sets`` entry."""
+    each: bool = False
+    """Tune each world alone (a folder ``<name>/<world>`` each) instead of all together."""
+    budgets: Annotated[list[Annotated[int, Field(gt=0, strict=True)]], Field(min_length=1)]
+    holdout: Annotated[int, Field(gt=0, strict=True)] = 10_000
+    """Held-out episodes per world per scored weight vector."""
+    n: Annotated[int, Field(gt=0, strict=True)] = 100
+    """Episodes per world per score of the black-box tuners."""
+
+
+class TuneStudySpec(_Strict):
+    """The file as written (``experiments/sweeps/tuning.yaml``)."""
+
+    name: str = "tuning"
+    description: str = ""
+    experiment: str = "paper"
+    methods: Annotated[list[Literal["reinforce", "random", "cma", "tpe"]], Field(min_length=1)]
+    seeds: Annotated[list[Annotated[int, Field(ge=0, strict=True)]], Field(min_length=1)]
+    world_sets: dict[str, Annotated[list[str], Field(min_length=1)]] = {}
+    cases: Annotated[list[TuneCase], Field(min_length=1)]
+
+
+@dataclass(frozen=True)
+class TuneGroup:
+    """One set of worlds tuned together: its folder under the study's output, its files and settings."""
+
+    name: str
+    files: list[str]
+    budgets: list[int]
+    holdout: int
+    n: int
+
+
+@dataclass(frozen=True)
+class TuneStudy:
+    spec: TuneStudySpec
+    source: Path
+    experiment: Experiment
+    groups: list[TuneGroup]
+    """In the order run."""
+
+
+def load_tune_study(path: str | Path) -> TuneStudy:
+    """Read and validate a tune study: every world and the experiment loaded, every name resolved."""
+    path = Path(path)
+    source = str(path)
+    spec = parse(TuneStudySpec, read_yaml(path), source)
+    base = path.parent
+    exp = _experiment(SweepSpec(worlds=["-"], experiment=spec.experiment), base, source)
+    groups = []
+    for i, case in enumerate(spec.cases):
+        names = case.worlds
+        if isinstance(names, str):
+            if names not in spec.world_sets:
+                raise PathplanError(f"{source}: `cases[{i}].worlds`: no world set {names!r} in `world_sets`")
+            names = spec.world_sets[names]
+        files = _world_files(SweepSpec(worlds=names), base, f"{source}: `cases[{i}]`")
+        _worlds(files, f"{source}: `cases[{i}]`")
+        if case.each:
+            groups += [TuneGroup(f"{case.name}/{Path(f).stem}", [f], case.budgets, case.holdout, case.n) for f in files]
+        else:
+            groups.append(TuneGroup(case.name, files, case.budgets, case.holdout, case.n))
+    return TuneStudy(spec, path, exp, groups)
