@@ -308,6 +308,32 @@ def test_with_overrides_rejects_bad_values(changes, field):
     assert "command-line options" in str(info.value)
 
 
+def test_a_validation_error_carries_each_fields_path():
+    """Errors as data: the path of every field at fault, not only a sentence naming it."""
+    from pathplan_cli.config.messages import InvalidConfig
+
+    with pytest.raises(InvalidConfig) as info:
+        config.parse(Experiment, {"learning": {"epsilon": -1, "sede": 1}, "policy": {"temperature": 0}}, "x.yaml")
+    locs = sorted(p.loc for p in info.value.problems)
+    assert locs == [("learning", "epsilon"), ("learning", "sede"), ("policy", "temperature")]
+    assert info.value.source == "x.yaml" and "`learning.epsilon`" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "field, flag",
+    [
+        ({"kind": "robot", "cells": [2, 2]}, "`--weight-field`: `cells`: a `robot` field"),
+        ({"cells": [0, 4]}, "`--weight-field NX`: Input should be greater than or equal to 1"),
+        ({"cells": [4, 65]}, "`--weight-field NY`: Input should be less than or equal to 64"),
+    ],
+)
+def test_an_override_error_is_named_by_the_flag_its_field_path_maps_to(field, flag):
+    """The flag comes from the field's path: the weight field's is --weight-field (never --weight_field)."""
+    with pytest.raises(PathplanError) as info:
+        config.with_overrides(Experiment(), weight_field=field)
+    assert flag in str(info.value) and "weight_field" not in str(info.value)
+
+
 @pytest.mark.parametrize("doc", [{"max_steps": True}, {"goal_radius": "3"}, {"arena": {"width": True, "height": 10}}])
 def test_booleans_and_strings_are_not_numbers(doc):
     base = {"arena": {"width": 10, "height": 10}, "start": [1, 1], "goal": [5, 5]}

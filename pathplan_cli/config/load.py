@@ -17,7 +17,7 @@ from pydantic import BaseModel, ValidationError
 
 from pathplan_cli.config import limits as lim
 from pathplan_cli.config.experiment import Experiment
-from pathplan_cli.config.messages import messages
+from pathplan_cli.config.messages import InvalidConfig, problems
 from pathplan_cli.config.models import World
 from pathplan_cli.errors import PathplanError
 
@@ -31,7 +31,8 @@ _KINDS = {
 
 
 def parse(model: type[BaseModel], data: Any, source: str) -> Any:
-    """Validate ``data`` (already-parsed YAML) as ``model``; errors name ``source``."""
+    """Validate ``data`` (already-parsed YAML) as ``model``; errors name ``source`` and, as
+    :class:`~pathplan_cli.config.messages.InvalidConfig`, carry each field's path."""
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -41,8 +42,7 @@ def parse(model: type[BaseModel], data: Any, source: str) -> Any:
     try:
         return model.model_validate(data)
     except ValidationError as err:
-        lines = "\n".join(f"  - {m}" for m in messages(model, err))
-        raise PathplanError(f"{source}: invalid {model.__name__.lower()} file\n{lines}") from None
+        raise InvalidConfig(source, f"invalid {model.__name__.lower()} file", problems(model, err)) from None
 
 
 def read_text(path: Path) -> str:

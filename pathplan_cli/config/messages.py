@@ -1,15 +1,19 @@
-"""Pydantic's ValidationError as messages for people: the field's path, what was wrong,
-and for an unknown key the nearest known one ("did you mean")."""
+"""Pydantic's ValidationError as data for people: each problem's field path and what was wrong
+(for an unknown key the nearest known one, "did you mean"), rendered under a name the caller
+chooses (a file's field path, or the command-line flag that set the field)."""
 
 from __future__ import annotations
 
 import difflib
 import reprlib
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
 from pathplan_cli.config.models import Circle, Polygon, Rectangle, World
+from pathplan_cli.errors import PathplanError
 
 _OBSTACLES = {"rectangle": Rectangle, "circle": Circle, "polygon": Polygon}
 
@@ -65,7 +69,8 @@ def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] |
     return model
 
 
-def _format_loc(loc: tuple[Any, ...]) -> str:
+def format_loc(loc: tuple[Any, ...]) -> str:
+    """``("objective", "weights", 1)`` -> ``objective.weights[1]`` (pydantic's union tags left out)."""
     out = ""
     for part in loc:
         if isinstance(part, int):
@@ -78,13 +83,40 @@ def _format_loc(loc: tuple[Any, ...]) -> str:
     return out or "(top level)"
 
 
-def messages(model: type[BaseModel], err: ValidationError) -> list[str]:
-    """One line per error of ``err`` raised validating ``model``, naming the field."""
-    msgs = []
+@dataclass(frozen=True)
+class Problem:
+    """One thing wrong with a config: the field's path and what is wrong with it."""
+
+    loc: tuple[Any, ...]
+    """The field's path, e.g. ``("learning", "epsilon")``; ``()`` for the whole document."""
+    text: str
+    unknown: bool = False
+    """An unknown key: ``text`` is the hint after its name."""
+
+    def line(self, name: Callable[[tuple[Any, ...]], str] = format_loc) -> str:
+        """The problem as one line, its field called ``name(loc)``."""
+        if self.unknown:
+            return f"unknown key `{name(self.loc)}`{self.text}"
+        return f"`{name(self.loc)}`: {self.text}" if self.loc else self.text
+
+
+class InvalidConfig(PathplanError):
+    """A document that does not validate: ``source`` (a file, or the command line) and its problems."""
+
+    def __init__(self, source: str, what: str, problems: list[Problem], name=format_loc) -> None:
+        self.source, self.what, self.problems = source, what, problems
+        lines = [p.line(name) for p in problems[:MAX_MESSAGES]]
+        if len(problems) > MAX_MESSAGES:
+            lines.append(f"… and {len(problems) - MAX_MESSAGES:,} more errors")
+        super().__init__(f"{source}: {what}\n" + "\n".join(f"  - {m}" for m in lines))
+
+
+def problems(model: type[BaseModel], err: ValidationError) -> list[Problem]:
+    """One :class:`Problem` per error of ``err`` raised validating ``model``."""
+    found = []
     listed: set[type[BaseModel]] = set()  # models whose known keys were listed once already
     for e in err.errors():
         loc = tuple(e["loc"])
-        where = _format_loc(loc)
         if e["type"] == "extra_forbidden":
             holder = _model_at(model, loc)
             hint = ""
@@ -95,20 +127,16 @@ def messages(model: type[BaseModel], err: ValidationError) -> list[str]:
                 if holder not in listed:
                     listed.add(holder)
                     hint += f"; known keys: {', '.join(holder.model_fields)}"
-            msgs.append(f"unknown key `{where}`{hint}")
+            found.append(Problem(loc, hint, unknown=True))
         elif e["type"] == "missing":
-            msgs.append(f"`{where}`: required field is missing")
+            found.append(Problem(loc, "required field is missing"))
         elif e["type"] == "union_tag_invalid":
-            msgs.append(
-                f"`{where}.type`: expected one of 'rectangle', 'circle', 'polygon', got {shown(e['input'].get('type'))}"
-            )
+            got = shown(e["input"].get("type"))
+            found.append(Problem((*loc, "type"), f"expected one of 'rectangle', 'circle', 'polygon', got {got}"))
         elif e["type"] == "union_tag_not_found":
-            msgs.append(f"`{where}`: needs a `type` (rectangle, circle or polygon)")
+            found.append(Problem(loc, "needs a `type` (rectangle, circle or polygon)"))
         else:
             text = e["msg"].removeprefix("Value error, ")
             got = e.get("input")
-            got_s = "" if isinstance(got, dict) else f", got {shown(got)}"
-            msgs.append(f"{text}{got_s}" if not loc else f"`{where}`: {text}{got_s}")
-    if len(msgs) > MAX_MESSAGES:
-        msgs = msgs[:MAX_MESSAGES] + [f"… and {len(msgs) - MAX_MESSAGES:,} more errors"]
-    return msgs
+            found.append(Problem(loc, text + ("" if isinstance(got, dict) else f", got {shown(got)}")))
+    return found

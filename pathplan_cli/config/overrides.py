@@ -7,40 +7,49 @@ from typing import Any
 
 from pathplan_cli.config.experiment import Experiment
 from pathplan_cli.config.load import parse
-from pathplan_cli.config.messages import shown
+from pathplan_cli.config.messages import InvalidConfig, format_loc, shown
 from pathplan_cli.errors import PathplanError
 
-_SECTION = {
-    "weights": "objective",
-    "weight_field": "objective",
-    "temperature": "policy",
-    "seed": "learning",
-    "episodes": "learning",
-    "epsilon": "learning",
-    "batch": "learning",
+_FLAGS = {
+    ("objective", "weights"): "--weights",
+    ("objective", "weight_field", "cells", 0): "--weight-field NX",
+    ("objective", "weight_field", "cells", 1): "--weight-field NY",
+    ("objective", "weight_field"): "--weight-field",
+    ("policy", "temperature"): "--temperature",
+    ("learning", "seed"): "--seed",
+    ("learning", "episodes"): "--episodes",
+    ("learning", "epsilon"): "--epsilon",
+    ("learning", "batch"): "--batch",
 }
-"""Flag -> the experiment section that holds it."""
+"""A field's path in the experiment -> the flag that sets it (the longest path that matches wins)."""
+_KEYS = {path[-1]: path for path in _FLAGS if len(path) == 2}
+"""``with_overrides``' keys -> the field each one replaces."""
+
+
+def flag_name(loc: tuple[Any, ...]) -> str:
+    """The name a problem at ``loc`` is reported under: its flag, with what follows it (``--weights[1]``)."""
+    for n in range(len(loc), 1, -1):
+        if loc[:n] in _FLAGS:
+            rest = format_loc(loc[n:]) if loc[n:] else ""
+            return _FLAGS[loc[:n]] + ("" if not rest else rest if rest.startswith("[") else "." + rest)
+    return format_loc(loc)
 
 
 def with_overrides(exp: Experiment, **changes: Any) -> Experiment:
     """A copy of ``exp`` with single values replaced (CLI flags); ``None`` keeps a value.
 
-    Keys: ``weights``, ``temperature``, ``seed``, ``episodes``, ``epsilon``, ``batch``.
-    The result is validated again, so a bad flag is reported like a bad file.
+    Keys: ``weights``, ``weight_field``, ``temperature``, ``seed``, ``episodes``, ``epsilon``, ``batch``.
+    The result is validated again, so a bad flag is reported like a bad file, under the flag's name.
     """
     data = exp.model_dump()
     for key, value in changes.items():
         if value is not None:
-            data[_SECTION[key]][key] = value
+            section, name = _KEYS[key]
+            data[section][name] = value
     try:
         return parse(Experiment, data, "command-line options")
-    except PathplanError as err:
-        text = str(err).replace("invalid experiment file", "invalid value")
-        text = text.replace("`objective.weight_field.cells[0]`", "`--weight-field` NX (cells along x)")
-        text = text.replace("`objective.weight_field.cells[1]`", "`--weight-field` NY (cells along y)")
-        for key, section in _SECTION.items():
-            text = text.replace(f"`{section}.{key}", f"`--{key}")
-        raise PathplanError(text) from None
+    except InvalidConfig as err:
+        raise InvalidConfig(err.source, "invalid value", err.problems, flag_name) from None
 
 
 def parse_cells(text: str) -> dict:
