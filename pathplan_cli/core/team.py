@@ -63,7 +63,7 @@ class TeamScene:
 
     ``robots``: the robots' scenes (same world, candidates and constants); ``names``;
     ``radii`` (R,); ``rep``: ``(L_rr, D_rr)`` or None; ``att``: ``d_0`` or None;
-    ``combine``: ``mean`` or ``worst`` (the team reward); ``per_robot``: each robot
+    ``team_reward``: ``mean`` or ``worst`` (how :func:`combine` makes the team reward); ``per_robot``: each robot
     learns its own weights (``objective.weight_field: {kind: robot}``).
     """
 
@@ -72,7 +72,7 @@ class TeamScene:
     radii: np.ndarray
     rep: tuple[float, float] | None
     att: float | None
-    combine: str = "mean"
+    team_reward: str = "mean"
     per_robot: bool = False
 
     @classmethod
@@ -101,7 +101,7 @@ class TeamScene:
             radii=np.array([r.robot_radius for r in world.team], dtype=float),
             rep=None if rep is None else (float(rep.L_rr), float(rep.D_rr)),
             att=None if att is None else float(att.d_0),
-            combine=experiment.reward.team,
+            team_reward=experiment.reward.team,
             per_robot=wf is not None and wf.kind == "robot",
         )
 
@@ -299,7 +299,7 @@ def team_rollout(
                 weights=(rows[i if team.per_robot else 0, 0] if C == 1 else rows[i if team.per_robot else 0]).copy(),
             )
         )
-    R_team, R_time, R_dist = combine(parts, team.combine)
+    R_team, R_time, R_dist = combine(parts, team.team_reward)
     total = _robot_sum(elig)
     if team.per_robot:
         gradient = cell_elig if C > 1 else elig.copy()

@@ -196,7 +196,7 @@ class ChunkRunner:
             max_steps=int(team.max_steps),
             D_clsn=float(rs[0].D_clsn),
             inter=np.array([float(team.rep is not None), L_rr, D_rr, float(team.att is not None), team.att or 0.0]),
-            worst=team.combine == "worst",
+            worst=team.team_reward == "worst",
         )
         nx, ny = team.cells
         self.selector = Selector(bool(team.per_robot), int(nx), int(ny), float(geo.width), float(geo.height))
