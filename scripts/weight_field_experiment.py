@@ -43,7 +43,7 @@ def make_runs(out: Path, episodes: int) -> list[Path]:
                 e = config.with_overrides(config.load_experiment("paper"), seed=seed, episodes=episodes)
                 if cells != (1, 1):
                     e = config.with_overrides(e, weight_field={"cells": list(cells)})
-                training.start(w, e, d)
+                training.create_run(w, e, d)
     return dirs
 
 

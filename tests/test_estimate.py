@@ -25,7 +25,7 @@ def test_the_log_size_estimate_is_within_20_percent_of_a_real_run(kind, tmp_path
     args, flags, n = KINDS[kind]
     world, experiment = args[0], args[2] if "-e" in args else "experiments/paper.yaml"
     w, e = load(world, experiment, episodes=n, **flags)
-    est = training.preflight(w, e, 1000, tmp_path, force=True)
+    est = training.preflight(w, e, 1000, tmp_path, force=True).estimate
     out = tmp_path / "run"
     res = invoke("learn", *args, "-n", n, "--out", out, "--no-plots", "-q")
     assert res.exit_code == 0, res.output

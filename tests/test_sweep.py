@@ -45,10 +45,10 @@ def spec(tmp_path) -> Path:
 
 @pytest.fixture
 def reference(spec, tmp_path) -> dict[str, list[float]]:
-    """Every point learned by a plain `training.start` + `train`, one after the other."""
+    """Every point learned by a plain `training.create_run` + `train`, one after the other."""
     out = tmp_path / "plain"
     for p in load_sweep(spec).points:
-        training.train(training.start(p.world, p.experiment, out / p.name))
+        training.train(training.create_run(p.world, p.experiment, out / p.name))
     return weights(out)
 
 
@@ -108,7 +108,7 @@ def test_a_failing_run_is_reported_and_the_others_finish(spec, tmp_path):
     sw = load_sweep(spec)
     out = tmp_path / "out"
     p = sw.points[2]
-    training.start(p.world, p.experiment, out / p.name)
+    training.create_run(p.world, p.experiment, out / p.name)
     (out / p.name / "checkpoint.json").write_text("{broken")  # as a full disk might leave it
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "2", "-q"])
     assert res.exit_code == 2, res.output

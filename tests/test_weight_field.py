@@ -256,7 +256,7 @@ def test_box_and_door_needs_opposite_trade_offs():
 
 
 def test_b3_below_zero_in_any_cell_is_warned():
-    from pathplan_cli.runs.training import Window, health
+    from pathplan_cli.learn.health import Window, health
 
     e = field_exp((2, 2))
     st = LearnerState.start(e)

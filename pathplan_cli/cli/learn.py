@@ -8,7 +8,6 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 
 from pathplan_cli.cli import render
 from pathplan_cli.cli.console import err, out
@@ -82,24 +81,6 @@ def _serve(live: bool, host: str, port: int, world):
     return server
 
 
-def _progress(quiet: bool):
-    """A bar on stderr that fits 80 columns: learn, bar, %, ep/s, time left, mean R, b (``bname``: which)."""
-    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
-
-    return Progress(
-        TextColumn("[bold]learn"),
-        BarColumn(bar_width=14),
-        TaskProgressColumn(),
-        TextColumn("{task.fields[rate]}"),
-        TimeRemainingColumn(compact=True),
-        TextColumn("R̄ {task.fields[rbar]}  {task.fields[bname]}{task.fields[b]}"),
-        console=err,
-        disable=quiet,
-        redirect_stdout=False,
-        redirect_stderr=False,
-    )
-
-
 def learn(
     world: WorldArg = DEFAULT_WORLD,
     experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
@@ -125,7 +106,9 @@ def learn(
     """Learn the weights b_k by REINFORCE (Eq. 16), logging every episode to MCAP."""
     from pathplan_cli.runs import outputs, training
     from pathplan_cli.runs.lock import run_lock
+    from pathplan_cli.runs.resume import check_counts, reopen
 
+    options = training.TrainOptions(path_every=path_every, checkpoint_every=checkpoint_every, force=force)
     if resume is not None:
         if weight_field is not None:
             raise PathplanError("--weight-field cannot be given with --resume: a run keeps the weights it started with")
@@ -133,10 +116,10 @@ def learn(
             raise PathplanError("--resume takes its world and experiment from the run; only --episodes may change")
         if not resume.is_dir():
             raise PathplanError(f"--resume {resume}: not a run directory")
-        from pathplan_cli.runs.rundir import load_inputs
-
-        with run_lock(resume), _serve(live, host, port, lambda: load_inputs(resume)[0]) as server:
-            _learn(resume, episodes, path_every, checkpoint_every, no_plots, quiet, force, resumed=True, live=server)
+        with run_lock(resume):
+            begin = reopen(resume, episodes)  # the episodes go in the experiment, as for a new run
+            with _serve(live, host, port, begin.world) as server:
+                _learn(resume, options, no_plots=no_plots, quiet=quiet, begin=begin, live=server)
         return
     w, e = load(
         world,
@@ -148,7 +131,7 @@ def learn(
         batch=batch,
         weight_field=weight_field,
     )
-    training.check_counts(e)
+    check_counts(e)
     made, over = [], False
     if out_dir is not None:  # before the probe: a bad --out fails at once
         from pathplan_cli.analysis.plots import figure_names
@@ -157,7 +140,7 @@ def learn(
         made = outputs.make_run_dir(out_dir)
     disk = next(p for p in [out_dir or Path("runs"), *(out_dir or Path("runs")).absolute().parents] if p.exists())
     try:
-        est = training.preflight(w, e, path_every, disk, force)
+        prepared = training.preflight(w, e, path_every, disk, force)
         server = _serve(live, host, port, w)
     except PathplanError:
         outputs.remove_made(made)  # refused: nothing left behind
@@ -171,68 +154,21 @@ def learn(
             what = "the run" if done is None else f"the run ({done:,} episodes done)"
             gone = outputs.start_over(out_dir, FIGURES)
             err.print(f"--force: deleted {what} in {out_dir} to start over ({', '.join(gone)})", highlight=False)
-        run_dir = training.start(w, e, out_dir)
+        run_dir = training.create_run(w, e, out_dir)
         with run_lock(run_dir):
-            args = (run_dir, None, path_every, checkpoint_every, no_plots, quiet, force)
-            _learn(*args, resumed=False, estimated=est, live=live_server)
+            _learn(run_dir, options, no_plots=no_plots, quiet=quiet, prepared=prepared, live=live_server)
 
 
-def _learn(
-    run_dir: Path,
-    episodes,
-    path_every,
-    checkpoint_every,
-    no_plots,
-    quiet,
-    force,
-    resumed: bool,
-    estimated=None,
-    live=None,
-) -> None:
+def _learn(run_dir: Path, options, *, no_plots: bool, quiet: bool, begin=None, prepared=None, live=None) -> None:
+    """Train in ``run_dir`` with the bar (and ``--live``), then the summary and the figures."""
+    from pathplan_cli.cli.progress import Bar
     from pathplan_cli.runs import training
+    from pathplan_cli.runs.sinks import Live
 
-    progress = _progress(quiet)
-    task = progress.add_task("learn", total=None, rate="-", rbar="-", bname="b", b="-")
-    row: list[int] = []  # a weight field: the row the summaries show (training.reported_row)
-
-    def on_progress(st, total, rate, rbar) -> None:
-        progress.start()  # on the first report: a bad run directory fails before any bar is drawn
-        if st.b.ndim == 2 and not row:
-            from pathplan_cli.runs.rundir import load_inputs
-
-            c, label = training.reported_row(*load_inputs(run_dir))
-            row.append(c)
-            progress.console.print(
-                f"b* below: the weights of {label}, as in the summary", highlight=False, markup=False
-            )
-            progress.update(task, bname="b* ")
-        b = render.fmt_weights(st.b if st.b.ndim == 1 else st.b[row[0]])
-        progress.update(task, total=total, completed=st.episode, rate=render.fmt_rate(rate), rbar=f"{rbar:.3f}", b=b)
-
-    def on_warning(msg: str) -> None:
-        progress.console.print(f"[bold yellow]warning:[/] {escape(msg)}")
-
-    def on_note(msg: str) -> None:
-        progress.console.print(msg, highlight=False, markup=False, soft_wrap=True)
-
+    sinks = ([] if live is None else [Live(live)]) + [Bar(quiet)]
     with StopFlag() as stop:
-        try:
-            summary = training.train(
-                run_dir,
-                episodes=episodes,
-                path_every=path_every,
-                checkpoint_every=checkpoint_every,
-                force=force,
-                estimated=estimated,
-                on_progress=on_progress,
-                on_batch=None if live is None else live.publish,
-                on_warning=on_warning,
-                on_note=on_note,
-                should_stop=stop,
-            )
-        finally:
-            progress.stop()
-    if resumed and summary.new_episodes == 0 and summary.finished:
+        summary = training.train(run_dir, options, sinks, begin=begin, prepared=prepared, should_stop=stop)
+    if begin is not None and summary.new_episodes == 0 and summary.finished:
         out.print(
             f"{run_dir} is finished: {summary.episodes:,} of {summary.total:,} episodes",
             highlight=False,

@@ -120,7 +120,7 @@ def bench_pipeline(world: World, experiment: Experiment, episodes: int) -> dict:
     scene = build_scene(world, exp)
     _warm_up(scene, exp, runner_for(scene, exp)[0], len(world.team))
     with tempfile.TemporaryDirectory(prefix="pathplan-bench-") as tmp:
-        run_dir = training.start(world, exp, out_dir=Path(tmp) / "run")
+        run_dir = training.create_run(world, exp, out_dir=Path(tmp) / "run")
         summary = training.train(run_dir)
         size = sum(f.stat().st_size for f in log_files(run_dir))
         log = read_log(run_dir)

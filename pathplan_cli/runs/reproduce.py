@@ -33,7 +33,7 @@ def prepare(
         if not (d / "experiment.yaml").exists():
             learning = {"seed": s} if episodes is None else {"seed": s, "episodes": episodes}
             exp = experiment.model_copy(update={"learning": experiment.learning.model_copy(update=learning)})
-            training.start(world, exp, d)
+            training.create_run(world, exp, d)
         dirs.append(d)
     return dirs
 

@@ -34,6 +34,7 @@ from pathplan_cli.runs import estimate, training
 from pathplan_cli.runs import rundir as runs
 from pathplan_cli.runs.estimate import Estimate
 from pathplan_cli.runs.executors import InProcess, LocalPool
+from pathplan_cli.runs.sinks import Report
 from pathplan_cli.runs.training import RunSummary, train
 
 BEFORE, AFTER = "before.json", "after.json"
@@ -121,13 +122,9 @@ def run_job(job: tuple, report: Callable[[int, int], None], stop: Callable[[], b
         if not (run_dir / "experiment.yaml").exists():
             if stop():  # the sweep was stopped before this run began: leave no directory for it
                 return {"status": "interrupted", "episodes": None, "error": ""}
-            training.start(world, experiment, run_dir)
-        s = train(
-            run_dir,
-            estimated=est,
-            on_progress=lambda st, total, rate, rbar: report(st.episode, total),
-            should_stop=stop,
-        )
+            training.create_run(world, experiment, run_dir)
+        progress = Report(lambda c: report(c.state.episode, c.total))
+        s = train(run_dir, sinks=[progress], estimated=est, should_stop=stop)
         if s.finished and not all((run_dir / f).exists() for f in _scores(run_dir)):
             _score(run_dir, before_episodes)
         return {"status": "done" if s.finished else "interrupted", "episodes": s.episodes, "error": ""}
