@@ -140,7 +140,7 @@ def learn(
         made = outputs.make_run_dir(out_dir)
     disk = next(p for p in [out_dir or Path("runs"), *(out_dir or Path("runs")).absolute().parents] if p.exists())
     try:
-        prepared = training.preflight(w, e, path_every, disk, force)
+        built = training.preflight(w, e, path_every, disk, force)
         server = _serve(live, host, port, w)
     except PathplanError:
         outputs.remove_made(made)  # refused: nothing left behind
@@ -156,10 +156,10 @@ def learn(
             err.print(f"--force: deleted {what} in {out_dir} to start over ({', '.join(gone)})", highlight=False)
         run_dir = training.create_run(w, e, out_dir)
         with run_lock(run_dir):
-            _learn(run_dir, options, no_plots=no_plots, quiet=quiet, prepared=prepared, live=live_server)
+            _learn(run_dir, options, no_plots=no_plots, quiet=quiet, built=built, live=live_server)
 
 
-def _learn(run_dir: Path, options, *, no_plots: bool, quiet: bool, begin=None, prepared=None, live=None) -> None:
+def _learn(run_dir: Path, options, *, no_plots: bool, quiet: bool, begin=None, built=None, live=None) -> None:
     """Train in ``run_dir`` with the bar (and ``--live``), then the summary and the figures."""
     from pathplan_cli.cli.progress import Bar
     from pathplan_cli.runs import training
@@ -167,7 +167,7 @@ def _learn(run_dir: Path, options, *, no_plots: bool, quiet: bool, begin=None, p
 
     sinks = ([] if live is None else [Live(live)]) + [Bar(quiet)]
     with StopFlag() as stop:
-        summary = training.train(run_dir, options, sinks, begin=begin, prepared=prepared, should_stop=stop)
+        summary = training.train(run_dir, options, sinks, begin=begin, built=built, should_stop=stop)
     if begin is not None and summary.new_episodes == 0 and summary.finished:
         out.print(
             f"{run_dir} is finished: {summary.episodes:,} of {summary.total:,} episodes",

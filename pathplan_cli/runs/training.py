@@ -78,7 +78,7 @@ class RunSummary:
 
 
 @dataclass(frozen=True)
-class Prepared:
+class Built:
     """A run's world made ready once: the scene, the loop that runs it (compiled tables or the
     reference loop, and why), and the checked estimate of its log and time."""
 
@@ -117,7 +117,7 @@ def preflight(
     *,
     state: LearnerState | None = None,
     estimated: estimate.Estimate | None = None,
-) -> Prepared:
+) -> Built:
     """The scene and its loop built, and the log size and time from ``state`` (default: a new run's)
     on checked (:mod:`pathplan_cli.runs.estimate`) unless ``estimated`` was checked already; nothing is written."""
     from pathplan_cli.learn.runner import runner_for
@@ -128,7 +128,7 @@ def preflight(
         state = state or LearnerState.start(experiment, len(world.team))
         estimated = estimate.probe(scene, experiment, state, experiment.learning.episodes, runner, path_every)
         estimate.check(estimated, disk_dir, force)
-    return Prepared(scene, runner, note or "", estimated)
+    return Built(scene, runner, note or "", estimated)
 
 
 def reported_row(world: World, exp: Experiment, scene: Scene | None = None) -> tuple[int | None, str]:
@@ -177,14 +177,14 @@ def train(
     sinks: Sequence[Sink] = (),
     *,
     begin: RunStart | None = None,
-    prepared: Prepared | None = None,
+    built: Built | None = None,
     estimated: estimate.Estimate | None = None,
     should_stop: Callable[[], bool] | None = None,
 ) -> RunSummary:
     """Learn in ``run_dir`` until the experiment's episodes, every chunk handed to the run's sinks, then ``sinks``.
 
     ``begin``: the run as :func:`pathplan_cli.runs.resume.reopen` read it (with a resume's ``--episodes``);
-    ``prepared``: its scene and checked estimate from :func:`preflight`; ``estimated``: only the estimate,
+    ``built``: its scene and checked estimate from :func:`preflight`; ``estimated``: only the estimate,
     checked already (a sweep's). A stop request ends the run at the next chunk; everything done is kept.
     """
     from pathplan_cli.runlog import RunLog, log_files
@@ -193,10 +193,8 @@ def train(
     world, exp, state, total = begin.world, begin.experiment, begin.state, begin.total
     if begin.finished:  # nothing to add to its log
         return _summary(begin, state, reported_row(world, exp))
-    prepared = prepared or preflight(
-        world, exp, options.path_every, run_dir, options.force, state=state, estimated=estimated
-    )
-    row = reported_row(world, exp, prepared.scene)
+    built = built or preflight(world, exp, options.path_every, run_dir, options.force, state=state, estimated=estimated)
+    row = reported_row(world, exp, built.scene)
     inputs = begin.inputs
     if begin.changed:  # the one change a resume may make (--episodes): recorded in the inputs and checkpoint
         rundir.save_inputs(run_dir, world, exp)
@@ -210,17 +208,17 @@ def train(
     out = Sinks(tally, total)
     health = Health(begin.totals["initial"], tally, out.warn)
     out.parts = [LogWriter(log), FieldWriter(log), checkpoints, health, *sinks]  # the run's own first
-    if prepared.note:
-        out.warn(prepared.note)
+    if built.note:
+        out.warn(built.note)
     if begin.resumed:
         out.say(f"resuming {run_dir} at episode {state.episode:,} of {total:,}")
-    out.say(prepared.estimate.text())
+    out.say(built.estimate.text())
     try:
         with log:
             out.start(Start(run_dir=run_dir, world=world, experiment=exp, state=state, total=total, row=row))
             ok = False
             try:
-                run(prepared.scene, exp, state, total, runner=prepared.runner, on_chunk=out, should_stop=should_stop)
+                run(built.scene, exp, state, total, runner=built.runner, on_chunk=out, should_stop=should_stop)
                 ok = True
             finally:
                 out.end(state, ok)
