@@ -1,4 +1,4 @@
-"""Sweeps that run: the same weights on every executor, resume, a failing run, Ctrl-C, the summary."""
+"""Sweeps that run: resume, a failing run, Ctrl-C, the summary (every executor: test_executors.py)."""
 
 import csv
 import json
@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 from pathplan_cli.cli.app import app
 from pathplan_cli.config import load_sweep
 from pathplan_cli.runs import training
-from pathplan_cli.runs.executors import InProcess, LocalPool, RayExecutor, ray_available
+from pathplan_cli.runs.executors import InProcess
 from pathplan_cli.runs.sweep import run_sweep
 
 runner = CliRunner()
@@ -50,21 +50,6 @@ def reference(spec, tmp_path) -> dict[str, list[float]]:
     for p in load_sweep(spec).points:
         training.train(training.start(p.world, p.experiment, out / p.name))
     return weights(out)
-
-
-def test_in_process_and_pool_give_the_weights_of_plain_runs(spec, tmp_path, reference):
-    sw = load_sweep(spec)
-    for name, ex in (("one", InProcess()), ("pool", LocalPool(2))):
-        res = run_sweep(sw, tmp_path / name, ex, plots=False)
-        assert [r.status for r in res.runs] == ["done"] * 4
-        assert weights(tmp_path / name) == reference, name  # bit for bit: floats compared exactly
-
-
-@pytest.mark.skipif(not ray_available(), reason="Ray is not installed (pip install 'pathplan[ray]')")
-def test_ray_gives_the_same_weights(spec, tmp_path, reference):
-    res = run_sweep(load_sweep(spec), tmp_path / "ray", RayExecutor(workers=2), plots=False)
-    assert [r.status for r in res.runs] == ["done"] * 4, [r.error for r in res.runs]
-    assert weights(tmp_path / "ray") == reference
 
 
 def test_an_interrupted_sweep_resumes_and_a_finished_run_is_skipped(spec, tmp_path, reference):

@@ -11,11 +11,13 @@ import typer
 from pathplan_cli.cli.console import err, out
 from pathplan_cli.cli.learn import StopFlag
 from pathplan_cli.errors import PathplanError
+from pathplan_cli.runs.executors import CHOICES
 
-
-class ExecutorName(StrEnum):
-    local = "local"
-    ray = "ray"
+ExecutorName = StrEnum("ExecutorName", {c: c for c in CHOICES})
+EXECUTOR_HELP = (
+    "local: this machine (in this process with --workers 1, else a process pool); inprocess: one run after "
+    "another here; pool: a process pool here; ray: each job a Ray task."
+)
 
 
 def _progress(quiet: bool):
@@ -56,9 +58,7 @@ def sweep(
     out_dir: Annotated[
         Path | None, typer.Option("--out", "-o", help="Output directory (default runs/sweep-<spec name>).")
     ] = None,
-    executor: Annotated[
-        ExecutorName, typer.Option("--executor", help="local: a process pool here; ray: each run a Ray task.")
-    ] = ExecutorName.local,
+    executor: Annotated[ExecutorName, typer.Option("--executor", help=EXECUTOR_HELP)] = ExecutorName.local,
     workers: Annotated[
         int | None, typer.Option("--workers", "-j", help="Runs at a time (default: the machine's cores).")
     ] = None,
@@ -73,20 +73,10 @@ def sweep(
 ) -> None:
     """Run every point of a sweep spec (worlds x grid), resumably; write summary.csv, summary.md and figures."""
     from pathplan_cli.config import load_sweep
-    from pathplan_cli.runs.executors import InProcess, LocalPool, RayExecutor
+    from pathplan_cli.runs import executors
     from pathplan_cli.runs.sweep import run_sweep
 
-    if workers is not None and workers < 1:
-        raise PathplanError(f"--workers: must be at least 1, got {workers}")
-    if address is not None and executor is not ExecutorName.ray:
-        raise PathplanError("--address needs --executor ray")
-    if executor is ExecutorName.ray:
-        try:
-            ex = RayExecutor(workers, address)
-        except PathplanError as e:  # the app prints with Rich markup, which would eat "[ray]"
-            raise PathplanError(str(e)) from None
-    else:
-        ex = InProcess() if workers == 1 else LocalPool(workers)
+    ex = executors.make(executor.value, workers, address)
     sw = load_sweep(spec)  # every error in the spec, its worlds and its runs: before any run starts
     out_dir = out_dir or Path("runs") / f"sweep-{sw.spec.name}"
     workers_text = f"{ex.workers} workers" if ex.workers else "the cluster's CPUs"
@@ -102,7 +92,7 @@ def sweep(
             task, total=p.episodes_total, completed=p.episodes, runs=runs, rate=f"{p.rate / 1000:.1f}k", failed=failed
         )
 
-    with StopFlag() as stop:
+    with StopFlag() as stop, ex:
         try:
             result = run_sweep(
                 sw,

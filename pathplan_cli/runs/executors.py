@@ -1,26 +1,34 @@
-"""Where a sweep's jobs run: in this process, on a local process pool, or as Ray tasks.
+"""Where jobs run: in this process, on a local process pool, or as Ray tasks; one interface for all.
 
-Every executor calls ``fn(job, report, stop)`` once per job, where
-``report(episode, total)`` tells the driver how far the job is and ``stop()``
-says whether the driver asked every job to end at its next chunk. The driver
-gets ``on_progress(i, episode, total)`` and ``on_done(i, result, error)``
-(``error`` is a string when the job's process or task itself died), and polls
-``should_stop`` a few times a second. ``fn`` must be a module-level function,
-so that a process pool or Ray can ship it by reference.
+Every executor (:class:`Executor`) calls ``fn(job, report, stop)`` once per
+job, where ``report(episode, total)`` tells the driver how far the job is and
+``stop()`` says whether the driver asked every job to end at its next chunk.
+The driver gets ``on_progress(i, episode, total)`` and, exactly once per job
+that started, ``on_done(i, result, error)`` (``error`` a string when the job
+raised, or its worker died :data:`RETRIES` + 1 times; a job whose worker died
+is run again first), and polls ``should_stop`` a few times a second. ``fn``
+must be a module-level function, so that a process pool or Ray can ship it
+by reference.
+
+An executor is also a context manager: inside ``with``, its workers (a pool's
+processes, a Ray session) are started on first use and kept for every
+``run`` until the block ends; ``run`` outside a ``with`` starts and ends them
+itself. :func:`make` is the one place ``--executor``, ``--workers`` and
+``--address`` are turned into an executor.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
-import queue as queue_mod
 import signal
 import socket
 import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from typing import Any
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
 
 from pathplan_cli.errors import PathplanError
 
@@ -30,6 +38,26 @@ OnProgress = Callable[[int, int, int], None]
 OnDone = Callable[[int, Any, "str | None"], None]
 POLL = 0.25
 """Seconds between the driver's looks at progress and at its stop request."""
+RETRIES = 2
+"""Times a job whose worker process died is run again before it is reported as failed."""
+CHOICES = ("local", "inprocess", "pool", "ray")
+"""``--executor``'s values; ``local``: this machine, ``inprocess`` for one worker, else ``pool``."""
+
+
+class Executor(Protocol):
+    """What ``sweep``, ``tune`` and ``reproduce`` need of an executor."""
+
+    name: str
+    workers: int | None
+    """Jobs at a time (``None``: as many as a Ray cluster has CPUs)."""
+
+    def __enter__(self) -> Executor: ...
+
+    def __exit__(self, *exc: object) -> None: ...
+
+    def run(
+        self, fn: JobFn, jobs: list, on_progress: OnProgress, on_done: OnDone, should_stop: Callable[[], bool] = ...
+    ) -> None: ...
 
 
 def _quiet_sigint() -> None:
@@ -44,17 +72,49 @@ def _never() -> bool:
     return False
 
 
-class InProcess:
+def _error(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}"
+
+
+def _check_workers(workers: int | None) -> None:
+    if workers is not None and workers < 1:
+        raise PathplanError(f"--workers: must be at least 1, got {workers}")
+
+
+class _Session:
+    """Re-entrant ``with``: :meth:`_close` runs when the outermost block ends."""
+
+    _depth = 0
+
+    def __enter__(self):
+        self._depth += 1
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._depth -= 1
+        if self._depth == 0:
+            self._close()
+
+    def _close(self) -> None:
+        pass
+
+
+class InProcess(_Session):
     """One job after another in this process (``--workers 1``)."""
 
-    name = "local"
+    name = "inprocess"
     workers = 1
 
     def run(self, fn: JobFn, jobs: list, on_progress: OnProgress, on_done: OnDone, should_stop=_never) -> None:
         for i, job in enumerate(jobs):
             if should_stop():
                 return
-            on_done(i, fn(job, lambda ep, total, i=i: on_progress(i, ep, total), should_stop), None)
+            try:
+                result = fn(job, lambda ep, total, i=i: on_progress(i, ep, total), should_stop)
+            except Exception as exc:  # as a pool reports it: this job failed, the others go on
+                on_done(i, None, _error(exc))
+                continue
+            on_done(i, result, None)
 
 
 # ---------------------------------------------------------------- process pool
@@ -85,51 +145,81 @@ def _pool_task(fn: JobFn, i: int, job: Any) -> Any:
 
 
 def _drain(q: Any, on_progress: OnProgress) -> None:
-    while True:
-        try:
-            on_progress(*q.get_nowait())
-        except queue_mod.Empty:
-            return
+    while not q.empty():
+        on_progress(*q.get())
 
 
-class LocalPool:
-    """A pool of ``workers`` processes on this machine (fresh interpreters: spawn)."""
+class LocalPool(_Session):
+    """A pool of ``workers`` processes on this machine (fresh interpreters: spawn), kept for a ``with`` block.
 
-    name = "local"
+    A worker that dies (killed, out of memory) breaks the whole pool: every job
+    it held is then run again on a fresh pool, up to :data:`RETRIES` times."""
+
+    name = "pool"
 
     def __init__(self, workers: int | None = None) -> None:
-        if workers is not None and workers < 1:
-            raise PathplanError(f"--workers: must be at least 1, got {workers}")
+        _check_workers(workers)
         self.workers = workers or os.cpu_count() or 1
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _open(self, n: int) -> tuple[ProcessPoolExecutor, Any, Any]:
+        if self._pool is None:
+            ctx = mp.get_context("spawn")
+            # a SimpleQueue's put is written before the job returns: a job's progress is read before its result
+            self._progress, self._stop = ctx.SimpleQueue(), ctx.Event()
+            init = (self._progress, self._stop, os.getpid())
+            self._pool = ProcessPoolExecutor(n, mp_context=ctx, initializer=_init_worker, initargs=init)
+        self._stop.clear()  # a kept pool: the last run's stop request is over
+        return self._pool, self._progress, self._stop
+
+    def _close(self) -> None:
+        if self._pool is not None:
+            self._stop.set()
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
 
     def run(self, fn: JobFn, jobs: list, on_progress: OnProgress, on_done: OnDone, should_stop=_never) -> None:
-        if not jobs:
-            return
-        ctx = mp.get_context("spawn")
-        progress, stop = ctx.Queue(), ctx.Event()
-        n = min(self.workers, len(jobs))
-        with ProcessPoolExecutor(
-            n, mp_context=ctx, initializer=_init_worker, initargs=(progress, stop, os.getpid())
-        ) as pool:
-            pending = {pool.submit(_pool_task, fn, i, job): i for i, job in enumerate(jobs)}
-            try:
-                while pending:
-                    done, _ = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
-                    _drain(progress, on_progress)
-                    for f in done:
-                        i = pending.pop(f)
-                        if f.cancelled():
-                            continue
-                        exc = f.exception()
-                        on_done(i, None if exc else f.result(), f"{type(exc).__name__}: {exc}" if exc else None)
-                    if should_stop() and not stop.is_set():
-                        stop.set()
-                        for f in list(pending):
-                            if f.cancel():  # not started: nothing to keep
-                                pending.pop(f)
-            finally:
-                stop.set()  # a second Ctrl-C or an error here: the workers still stop at their next chunk
+        tries = [0] * len(jobs)
+        left = list(range(len(jobs)))
+        with self:
+            while left:
+                left = self._round(fn, jobs, left, tries, on_progress, on_done, should_stop)
+
+    def _round(self, fn, jobs, left, tries, on_progress, on_done, should_stop) -> list[int]:
+        """Run the jobs ``left``; returns those to run again because their pool broke."""
+        pool, progress, stop = self._open(self.workers if self._depth > 1 else min(self.workers, len(left)))
+        pending = {pool.submit(_pool_task, fn, i, jobs[i]): i for i in left}
+        again: list[int] = []
+        broken = False
+        try:
+            while pending:
+                done, _ = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
+                _drain(progress, on_progress)
+                for f in done:
+                    i = pending.pop(f)
+                    if f.cancelled():
+                        continue
+                    exc = f.exception()
+                    broken = broken or isinstance(exc, BrokenProcessPool)
+                    if isinstance(exc, BrokenProcessPool) and tries[i] < RETRIES and not stop.is_set():
+                        tries[i] += 1
+                        again.append(i)
+                    elif exc is not None:
+                        died = f"its worker process died ({tries[i] + 1} attempts); " if tries[i] else ""
+                        on_done(i, None, died + _error(exc))
+                    else:
+                        on_done(i, f.result(), None)
+                if should_stop() and not stop.is_set():
+                    stop.set()
+                    for f in list(pending):
+                        if f.cancel():  # not started: nothing to keep
+                            pending.pop(f)
+        finally:
+            stop.set()  # a second Ctrl-C or an error here: the workers still stop at their next chunk
             _drain(progress, on_progress)
+        if broken:
+            self._close()  # the next round, or the next run, starts a fresh pool
+        return sorted(again)
 
 
 # ------------------------------------------------------------------------ Ray
@@ -199,15 +289,19 @@ def _check_reachable(address: str) -> None:
         raise PathplanError(f"--address {address}: no Ray cluster answers there ({why}); {START_CLUSTER}") from None
 
 
-class RayExecutor:
+class RayExecutor(_Session):
     """Each job a Ray task: on a local Ray started here (``workers`` CPUs) or on the cluster at ``address``.
 
-    At most ``workers`` tasks are in flight (default: the cores here, or the
-    cluster's CPUs): Ray lends a task's CPU to another while it waits in
-    ``ray.get``, which each task does once per chunk, so the driver keeps the
-    count. The tasks write their run directories at the paths they are given,
-    so on a cluster of several nodes ``--out`` must be storage every node mounts
-    at the same path (docs/sweep.md); the driver checks that it sees each result.
+    The Ray session is this executor's: joined or started on first use, ended
+    when its ``with`` block (or a ``run`` outside one) ends, unless Ray was
+    running before. At most ``workers`` tasks are in flight (default: the cores
+    here, or the cluster's CPUs): Ray lends a task's CPU to another while it
+    waits in ``ray.get``, which each task does once per chunk, so the driver
+    keeps the count. A task whose worker died is run again by Ray, up to
+    :data:`RETRIES` times. The tasks write their run directories at the paths
+    they are given, so on a cluster of several nodes ``--out`` must be storage
+    every node mounts at the same path (docs/sweep.md); the driver checks that
+    it sees each result.
     """
 
     name = "ray"
@@ -215,33 +309,44 @@ class RayExecutor:
     def __init__(self, workers: int | None = None, address: str | None = None) -> None:
         if not ray_available():
             raise PathplanError("Ray is not installed: pip install 'pathplan[ray]'")
-        if workers is not None and workers < 1:
-            raise PathplanError(f"--workers: must be at least 1, got {workers}")
+        _check_workers(workers)
         self.address = address
         self.workers = workers or (None if address else os.cpu_count() or 1)
+        self._started = False
         if address is not None:
             _check_reachable(address)
 
-    def _init(self, ray: Any) -> None:
-        kw: dict[str, Any] = {"address": self.address} if self.address else {"num_cpus": self.workers}
-        try:
-            ray.init(**kw, include_dashboard=False, log_to_driver=False, configure_logging=False)
-        except (ConnectionError, RuntimeError, ValueError) as err:
-            where = f"the Ray cluster at --address {self.address}" if self.address else "a local Ray"
-            raise PathplanError(f"cannot start or join {where}: {err}; {START_CLUSTER}") from None
-
-    def run(self, fn: JobFn, jobs: list, on_progress: OnProgress, on_done: OnDone, should_stop=_never) -> None:
+    def _open(self) -> Any:
         import ray
 
+        if not ray.is_initialized():
+            # "local": a Ray of its own, even where RAY_ADDRESS or a `ray start` on this machine would be joined
+            kw: dict[str, Any] = {"address": self.address or "local"}
+            if not self.address:
+                kw["num_cpus"] = self.workers
+            try:
+                ray.init(**kw, include_dashboard=False, log_to_driver=False, configure_logging=False)
+            except (ConnectionError, RuntimeError, ValueError) as err:
+                where = f"the Ray cluster at --address {self.address}" if self.address else "a local Ray"
+                raise PathplanError(f"cannot start or join {where}: {err}; {START_CLUSTER}") from None
+            self._started = True
+        return ray
+
+    def _close(self) -> None:
+        if self._started:
+            import ray
+
+            ray.shutdown()
+            self._started = False
+
+    def run(self, fn: JobFn, jobs: list, on_progress: OnProgress, on_done: OnDone, should_stop=_never) -> None:
         if not jobs:
             return
-        started = not ray.is_initialized()
-        if started:
-            self._init(ray)
-        limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-        try:
+        with self:
+            ray = self._open()
+            limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
             board = ray.remote(_Board).remote()
-            task = ray.remote(num_cpus=1, max_retries=0)(_ray_task)
+            task = ray.remote(num_cpus=1, max_retries=RETRIES)(_ray_task)
             waiting, refs, stopping = list(enumerate(jobs)), {}, False
             try:
                 while refs or (waiting and not stopping):
@@ -254,15 +359,30 @@ class RayExecutor:
                     for ref in done:
                         i = refs.pop(ref)
                         try:
-                            on_done(i, ray.get(ref), None)
+                            result = ray.get(ref)
                         except ray.exceptions.RayError as exc:
-                            on_done(i, None, f"{type(exc).__name__}: {exc}")
+                            on_done(i, None, _error(exc))
+                        else:
+                            on_done(i, result, None)
                     if should_stop() and not stopping:
                         stopping = True  # the tasks in flight stop at their next chunk; no new ones start
                         ray.get(board.stop.remote())
             finally:
                 if refs:
                     board.stop.remote()
-        finally:
-            if started:
-                ray.shutdown()
+
+
+def make(name: str = "local", workers: int | None = None, address: str | None = None) -> Executor:
+    """The executor ``--executor name --workers workers --address address`` asks for; exit-2 errors name the flag."""
+    if name not in CHOICES:
+        raise PathplanError(f"--executor {name}: unknown executor; choose one of {', '.join(CHOICES)}")
+    _check_workers(workers)
+    if address is not None and name != "ray":
+        raise PathplanError("--address needs --executor ray")
+    if name == "ray":
+        return RayExecutor(workers, address)
+    if name == "inprocess" and workers not in (None, 1):
+        raise PathplanError(f"--workers {workers}: --executor inprocess runs one job at a time; use pool")
+    if name == "inprocess" or (name == "local" and workers == 1):
+        return InProcess()
+    return LocalPool(workers)

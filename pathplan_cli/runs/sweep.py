@@ -30,10 +30,10 @@ from pathplan_cli.config import dump
 from pathplan_cli.config.sweep import Point, Sweep
 from pathplan_cli.core.team import is_team
 from pathplan_cli.errors import PathplanError
-from pathplan_cli.runs import estimate, training
+from pathplan_cli.runs import estimate, executors, training
 from pathplan_cli.runs import rundir as runs
 from pathplan_cli.runs.estimate import Estimate
-from pathplan_cli.runs.executors import InProcess, LocalPool
+from pathplan_cli.runs.executors import Executor
 from pathplan_cli.runs.training import RunSummary, train
 
 BEFORE, AFTER = "before.json", "after.json"
@@ -202,7 +202,7 @@ def _episodes(run_dir: Path) -> int:
 def run_sweep(
     sweep: Sweep,
     out: Path,
-    executor: Any = None,
+    executor: Executor | None = None,
     *,
     on_progress: Callable[[Progress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
@@ -215,7 +215,7 @@ def run_sweep(
     Nothing is made before the estimate of the whole sweep passed (``force``: run anyway), and
     the runs are not probed again; ``on_estimate`` gets it."""
     out = out.resolve()
-    ex = executor if executor is not None else LocalPool()
+    ex = executor if executor is not None else executors.make()
     dirs, parts = prepare(sweep, out, ex.workers or 1, force)
     if on_estimate is not None:
         on_estimate(estimate.together([e for e in parts if e.episodes], ex.workers or 1))
@@ -273,7 +273,7 @@ def run_sweep(
 def run_jobs(run_dirs: list[Path], workers: int | None = None) -> list[RunSummary]:
     """Run prepared run directories to their end, at most ``workers`` at a time (``runs.reproduce``)."""
     results: dict[int, Any] = {}
-    ex = InProcess() if workers == 1 or len(run_dirs) <= 1 else LocalPool(workers)
+    ex = executors.make("local", 1 if len(run_dirs) <= 1 else workers)
     ex.run(_train_quietly, [str(d) for d in run_dirs], lambda *a: None, lambda i, r, e: results.update({i: r or e}))
     for i in range(len(run_dirs)):
         if isinstance(results.get(i), str):
