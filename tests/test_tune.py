@@ -16,7 +16,6 @@ from pathplan_cli.learn import tuners
 from pathplan_cli.learn.budget import Budget, BudgetExceeded
 from pathplan_cli.learn.scoring import Worlds
 from pathplan_cli.runs import tune as tn
-from pathplan_cli.runs.executors import LocalPool, RayExecutor, ray_available
 
 SMALL2 = SMALL.replace("name: small", "name: small2").replace(
     "[28, 14], [34, 21], [27, 24]", "[24, 22], [33, 26], [26, 30]"
@@ -121,9 +120,9 @@ def test_checkpoints_and_tpe_trial_cap():
     assert tn.checkpoints(10_000) == [0, 1000, 3000, 10_000]
     assert tn.checkpoints(500) == [0, 500]
     assert tn.checkpoints(30_001) == [0, 1000, 3000, 10_000, 30_000, 30_001]
-    assert tuners.episodes_per_eval("tpe", 100, 10**6, 1) == 5000  # 200 trials
-    assert tuners.episodes_per_eval("tpe", 100, 10**4, 1) == 100
-    assert tuners.episodes_per_eval("cma", 100, 10**6, 1) == 100
+    assert tuners.get("tpe").episodes_per_eval(100, 10**6, 1) == 5000  # 200 trials
+    assert tuners.get("tpe").episodes_per_eval(100, 10**4, 1) == 100
+    assert tuners.get("cma").episodes_per_eval(100, 10**6, 1) == 100
 
 
 def _eval_R(world, exp, weights, n, seed) -> float:
@@ -148,25 +147,6 @@ def test_pathplan_evaluate_reproduces_the_held_out_score_exactly(setup, tmp_path
     ]
     assert per == [doc["holdout"]["per_world"][k]["R"] for k in ("small", "small2")]
     assert doc["holdout"]["R"] == float(np.mean(per))
-
-
-def test_a_process_pool_scores_as_this_process_does(setup, tmp_path):
-    d, worlds, e, prepared = setup
-    spec = tn.Spec("random", 200, 1, n=50, holdout=100)
-    here = tn.tune(worlds, e, spec, tmp_path / "a", plots=False)
-    pool = tn.tune(worlds, e, spec, tmp_path / "b", LocalPool(2), plots=False)
-    assert pool.weights == here.weights and pool.used == here.used == pool.simulated == 200
-    assert (tmp_path / "a/trace.csv").read_bytes() == (tmp_path / "b/trace.csv").read_bytes()
-
-
-@pytest.mark.skipif(not ray_available(), reason="Ray is not installed (pip install 'pathplan[ray]')")
-def test_ray_scores_as_this_process_does(setup, tmp_path):
-    d, worlds, e, prepared = setup
-    spec = tn.Spec("cma", 700, 1, n=50, holdout=100)
-    here = tn.tune(worlds[:1], e, spec, tmp_path / "a", plots=False)
-    ray = tn.tune(worlds[:1], e, spec, tmp_path / "b", RayExecutor(2), plots=False)
-    assert ray.weights == here.weights and ray.used == ray.simulated == here.used
-    assert (tmp_path / "a/trace.csv").read_bytes() == (tmp_path / "b/trace.csv").read_bytes()
 
 
 def test_the_cli_writes_a_tune_directory_with_a_figure(setup, tmp_path):

@@ -12,8 +12,9 @@ import typer
 from pathplan_cli.cli.console import err, out
 from pathplan_cli.cli.learn import StopFlag
 from pathplan_cli.cli.options import DEFAULT_EXPERIMENT, DEFAULT_WORLD, ExperimentOpt, SeedOpt
-from pathplan_cli.cli.sweep import ExecutorName
+from pathplan_cli.cli.sweep import EXECUTOR_HELP, ExecutorName
 from pathplan_cli.errors import PathplanError
+from pathplan_cli.learn import tuners
 
 WorldsArg = Annotated[
     list[str] | None,
@@ -71,7 +72,7 @@ def _progress(quiet: bool):
 def tune(
     worlds: WorldsArg = None,
     experiment: ExperimentOpt = DEFAULT_EXPERIMENT,
-    method: Annotated[str, typer.Option("--method", "-m", help="reinforce, random, cma, tpe or fixed.")] = "reinforce",
+    method: Annotated[str, typer.Option("--method", "-m", help=tuners.help_text())] = "reinforce",
     budget: Annotated[int, typer.Option("--budget", "-b", help="Episodes a method may simulate in all.")] = 100_000,
     seed: SeedOpt = None,
     out_dir: Annotated[
@@ -90,12 +91,18 @@ def tune(
         int | None,
         typer.Option("--holdout-seed", min=0, help="Seed of the held-out episodes (default seed + 1,000,000)."),
     ] = None,
-    executor: Annotated[
-        ExecutorName, typer.Option("--executor", help="local: a process pool; ray: Ray tasks.")
-    ] = ExecutorName.local,
+    executor: Annotated[ExecutorName, typer.Option("--executor", help=EXECUTOR_HELP)] = ExecutorName.local,
     workers: Annotated[
-        int, typer.Option("--workers", "-j", help="Evaluations scored at a time (1: in this process).")
-    ] = 1,
+        int | None,
+        typer.Option(
+            "--workers",
+            "-j",
+            help="Evaluations scored at a time (default 1: in this process; with --address: the cluster's CPUs).",
+        ),
+    ] = None,
+    address: Annotated[
+        str | None, typer.Option("--address", help="Ray cluster to join (with --executor ray; default: a local Ray).")
+    ] = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="No figure.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Run even if projected to take more than 24 hours.")] = False,
@@ -104,12 +111,10 @@ def tune(
     --budget episodes; score the result on held-out episodes."""
     from pathplan_cli import config
     from pathplan_cli.learn.scoring import Worlds, start_weights
-    from pathplan_cli.runs import estimate
+    from pathplan_cli.runs import estimate, executors
     from pathplan_cli.runs import tune as tn
-    from pathplan_cli.runs.executors import InProcess, LocalPool, RayExecutor
 
-    if workers < 1:
-        raise PathplanError(f"--workers: must be at least 1, got {workers}")
+    ex = executors.make(executor.value, workers if workers is not None or address else 1, address)
     files = world_files(worlds or [DEFAULT_WORLD])
     ws_cfg = [config.load_world(f) for f in files]
     e = config.with_overrides(config.load_experiment(experiment), seed=seed)
@@ -117,22 +122,15 @@ def tune(
     n_used = tn.check(spec, len(ws_cfg), start_weights(ws_cfg, e))
     out_dir = out_dir or Path("runs") / f"tune-{time.strftime('%Y%m%d-%H%M%S')}-{method}"
     tn.check_out(out_dir)
-    ex = None
-    if workers > 1 or executor is ExecutorName.ray:
-        try:
-            ex = RayExecutor(workers) if executor is ExecutorName.ray else LocalPool(workers)
-        except PathplanError as exc:
-            raise PathplanError(str(exc)) from None
-    elif workers == 1:
-        ex = InProcess()
     ws = Worlds(ws_cfg, e)
     for msg in ws.notes:
         err.print(msg, highlight=False, markup=False, soft_wrap=True)
     seconds = tn.estimate_seconds(ws, spec)
-    held = (len(tn.checkpoints(spec.budget if method != "fixed" else 0)) + 1) * holdout * len(ws_cfg)
-    evals = "" if method in ("reinforce", "fixed") else f", {n_used} episodes per world per score"
+    m = tuners.get(method)
+    held = (len(tn.checkpoints(m.spends(spec.budget))) + 1) * holdout * len(ws_cfg)
+    evals = f", {n_used} episodes per world per score" if m.scores else ""
     err.print(
-        f"tune {method}: {spec.budget if method != 'fixed' else 0:,} episodes{evals} + at most {held:,} held-out "
+        f"tune {method}: {m.spends(spec.budget):,} episodes{evals} + at most {held:,} held-out "
         f"on {len(ws_cfg)} world{'s' * (len(ws_cfg) > 1)}: about {estimate.human_time(seconds)}",
         highlight=False,
     )
@@ -147,7 +145,7 @@ def tune(
     def on_progress(used: int, total: int, best: float | None) -> None:
         progress.update(task, completed=used, best="-" if best is None or not math.isfinite(best) else f"{best:.3f}")
 
-    with StopFlag() as stop:
+    with StopFlag() as stop, ex:
         progress.start()
         try:
             res = tn.tune(ws_cfg, e, spec, out_dir, ex, on_progress, stop, prepared=ws, plots=not no_plots)

@@ -40,10 +40,10 @@ from pathplan_cli.config.limits import MAX_EPISODES
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn import scoring, tuners
 from pathplan_cli.learn.budget import Budget
+from pathplan_cli.runs.executors import Executor
 from pathplan_cli.runs.outputs import run_files
 from pathplan_cli.runs.rundir import write_atomic
 
-METHODS = ("reinforce", "random", "cma", "tpe", "fixed")
 MAX_SCORE_EPISODES = 10_000_000
 """Most episodes per world in one score (``--episodes-per-eval``, ``--holdout``): their rows are held in memory, ~80 bytes each."""
 HOLDOUT_OFFSET = 1_000_000
@@ -89,11 +89,11 @@ class Result:
 
 
 def check(spec: Spec, n_worlds: int, x0: np.ndarray) -> int:
-    """``x0``: the start weights (:func:`pathplan_cli.learn.scoring.start_weights`), any shape."""
-    """Refuse bad options naming the option; returns the episodes per world per score actually used."""
-    x0 = np.asarray(x0, float).ravel()
-    if spec.method not in METHODS:
-        raise PathplanError(f"--method {spec.method}: unknown method; choose one of {', '.join(METHODS)}")
+    """Refuse bad options naming the option; returns the episodes per world per score actually used.
+
+    ``x0``: the start weights (:func:`pathplan_cli.learn.scoring.start_weights`), any shape. The
+    method's own limits are its registry entry's (:mod:`pathplan_cli.learn.tuners`)."""
+    method = tuners.get(spec.method)
     lo, hi = spec.box
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise PathplanError(f"--box {lo:g},{hi:g}: empty or inverted box; give 0 < LO < HI, e.g. --box 0.01,100")
@@ -104,20 +104,12 @@ def check(spec: Spec, n_worlds: int, x0: np.ndarray) -> int:
             f"--holdout {spec.holdout}: must be at least 2 (a standard error needs two episodes) "
             f"and at most {MAX_SCORE_EPISODES:,}"
         )
-    if spec.budget < 0 or (spec.method != "fixed" and spec.budget < 1) or spec.budget > MAX_EPISODES:
-        raise PathplanError(f"--budget {spec.budget}: must be at least 1 and at most {MAX_EPISODES:,}")
-    n = tuners.episodes_per_eval(spec.method, spec.n, spec.budget, n_worlds)
-    if spec.method in ("random", "cma", "tpe") and spec.budget < spec.n * n_worlds:
+    if not method.least_budget <= spec.budget <= MAX_EPISODES:
         raise PathplanError(
-            f"--budget {spec.budget}: smaller than one evaluation "
-            f"(--episodes-per-eval {spec.n} x {n_worlds} world{'s' if n_worlds > 1 else ''} = {spec.n * n_worlds} episodes)"
+            f"--budget {spec.budget}: must be at least {method.least_budget} and at most {MAX_EPISODES:,}"
         )
-    if spec.method == "cma" and not ((x0 >= lo) & (x0 <= hi)).all():
-        raise PathplanError(
-            f"--box {lo:g},{hi:g}: cma starts at the experiment's weights ({', '.join(f'{x:g}' for x in x0)}), "
-            "which lie outside it"
-        )
-    return n
+    method.limits(spec.budget, spec.n, n_worlds, spec.box, np.asarray(x0, float))
+    return method.episodes_per_eval(spec.n, spec.budget, n_worlds)
 
 
 def checkpoints(budget: int) -> list[int]:
@@ -195,7 +187,7 @@ def score_job(job: tuple, report: Callable, stop: Callable) -> tuple[float, int]
 _CACHE: dict[str, scoring.Worlds] = {}
 
 
-def _batch_scorer(ws: scoring.Worlds, n: int, seed: int, executor: Any, remote: list[int]) -> Callable:
+def _batch_scorer(ws: scoring.Worlds, n: int, seed: int, executor: Executor | None, remote: list[int]) -> Callable:
     """Score candidates here (one worker) or as executor jobs, adding remote episodes to ``remote[0]``."""
     if executor is None or executor.workers == 1:
         return lambda cands: [ws.score(b, n, seed).mean for b in cands]
@@ -213,30 +205,12 @@ def _batch_scorer(ws: scoring.Worlds, n: int, seed: int, executor: Any, remote: 
     return batch
 
 
-@contextlib.contextmanager
-def _ray_session(executor: Any):
-    """One local Ray for the whole tune (the executor would start and stop one per batch)."""
-    if getattr(executor, "name", None) != "ray" or executor.workers is None or executor.workers == 1:
-        yield
-        return
-    import ray
-
-    if ray.is_initialized():
-        yield
-        return
-    ray.init(num_cpus=executor.workers, include_dashboard=False, log_to_driver=False, configure_logging=False)
-    try:
-        yield
-    finally:
-        ray.shutdown()
-
-
 def tune(
     worlds: list[World],
     experiment: Experiment,
     spec: Spec,
     out: Path,
-    executor: Any = None,
+    executor: Executor | None = None,
     on_progress: Callable[[int, int, float | None], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     prepared: scoring.Worlds | None = None,
@@ -244,7 +218,8 @@ def tune(
 ) -> Result:
     """Run one tune into ``out`` (new, or without a tune in it) and score its result on held-out episodes.
 
-    ``on_progress(used, budget, best_score)`` after every evaluation or REINFORCE turn.
+    ``on_progress(used, budget, best_score)`` after every evaluation or REINFORCE turn. ``executor``
+    (with more than one worker) scores candidates in parallel; its workers are kept for the whole tune.
     """
     x0 = scoring.start_weights(worlds, experiment)
     n = check(spec, len(worlds), x0)
@@ -253,7 +228,8 @@ def tune(
     ws.check(x0)
     out.mkdir(parents=True, exist_ok=True)
     write_inputs(out, worlds, experiment, spec, n)
-    budget = Budget(spec.budget if spec.method != "fixed" else 0)
+    method = tuners.get(spec.method)
+    budget = Budget(method.spends(spec.budget))
     trace = _Csv(out / "trace.csv", (*TRACE_FIELDS, *ws.names))
     rows: list[tuple[int, np.ndarray, float]] = []  # (used, weights held, score) after every evaluation
     best = [-math.inf]
@@ -262,36 +238,17 @@ def tune(
 
     def record(index: int, used: int, b: np.ndarray, score: float, held: np.ndarray) -> None:
         trace.row(spec.method, index, used, score, *(float(x) for x in np.ravel(b)))
-        rows.append((used, held.copy(), score))
+        rows.append((used, np.array(held, float), score))
         best[0] = max(best[0], score)
         if on_progress is not None:
             on_progress(used, budget.total, best[0])
 
+    task = tuners.Task(
+        ws, budget, spec.seed, spec.box, x0, n, _batch_scorer(ws, n, spec.seed, executor, remote), record, should_stop
+    )
     try:
-        if spec.method == "reinforce":
-            turns = [0]
-
-            def on_turn(state, mean_R: float) -> None:
-                record(turns[0], budget.used, state.b, mean_R, state.b)
-                turns[0] += 1
-
-            final = scoring.reinforce(ws, budget, spec.seed, on_turn=on_turn, should_stop=should_stop).b.copy()
-        elif spec.method == "fixed":
-            final = x0
-        else:
-            tuner = tuners.make(spec.method, spec.box, x0, spec.seed, ws.names)
-            cost = n * len(worlds)
-            held = [None]
-
-            def on_eval(ev: tuners.Evaluation) -> None:
-                if held[0] is None or ev.score > held[0].score:
-                    held[0] = ev
-                record(ev.index, ev.used, ev.weights, ev.score, held[0].weights)
-
-            score_batch = _batch_scorer(ws, n, spec.seed, executor, remote)
-            with _ray_session(executor):
-                top = tuners.search(tuner, score_batch, cost, budget, on_eval=on_eval, should_stop=should_stop)
-            final = ws.shaped(top.weights) if top is not None else x0
+        with executor if executor is not None else contextlib.nullcontext():
+            final = method.run(task)
     finally:
         trace.close()
     simulated = ws.simulated - sim0 + remote[0]
@@ -375,6 +332,6 @@ def estimate_seconds(ws: scoring.Worlds, spec: Spec, probe: int = 500) -> float:
         times.append(time.perf_counter() - t0)
     per_episode = min(times) / (probe * len(ws))
     ws.simulated = s0  # the probe is not the tune's
-    budget = spec.budget if spec.method != "fixed" else 0
+    budget = tuners.get(spec.method).spends(spec.budget)
     held = (len(checkpoints(budget)) + 1) * spec.holdout * len(ws)  # an upper bound: repeated weights are scored once
     return per_episode * (budget + held)
