@@ -12,6 +12,7 @@ from runs_helpers import SMALL, invoke, refused, snapshot
 
 from pathplan_cli import config
 from pathplan_cli.analysis import tune_report
+from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn import tuners
 from pathplan_cli.learn.budget import Budget, BudgetExceeded
 from pathplan_cli.learn.scoring import Worlds
@@ -123,6 +124,48 @@ def test_checkpoints_and_tpe_trial_cap():
     assert tuners.get("tpe").episodes_per_eval(100, 10**6, 1) == 5000  # 200 trials
     assert tuners.get("tpe").episodes_per_eval(100, 10**4, 1) == 100
     assert tuners.get("cma").episodes_per_eval(100, 10**6, 1) == 100
+
+
+def test_a_new_tuner_is_one_registered_class_that_the_checks_and_the_cli_read(setup, tmp_path, monkeypatch):
+    """A tuner that tries the box's two corners, with a limit of its own: nothing else is edited."""
+    monkeypatch.setattr(tuners, "REGISTRY", dict(tuners.REGISTRY))  # the registration ends with the test
+
+    @tuners.register
+    class Corners(tuners.Tuner):
+        name = "corners"
+        help = "the box's two corners"
+
+        def __init__(self, box, x0, seed, names=None):
+            self.left = [np.full(np.size(x0), box[0]), np.full(np.size(x0), box[1])]
+
+        def ask(self, most):
+            out, self.left = self.left[:most], self.left[most:]
+            return out
+
+        def tell(self, candidates, scores):
+            pass
+
+        @classmethod
+        def limits(cls, budget, n, n_worlds, box, x0):
+            super().limits(budget, n, n_worlds, box, x0)
+            if budget > 2 * n * n_worlds:
+                raise PathplanError(f"--budget {budget}: corners scores two candidates, at most {2 * n * n_worlds}")
+
+    d = setup[0]
+    args = ("tune", d / "small.yaml", "--method", "corners", "-n", 50, "--holdout", 100, "-q", "--no-plots")
+    res = invoke(*args, "--budget", 100, "-o", tmp_path / "t")
+    assert res.exit_code == 0, res.output
+    rows = _trace(tmp_path / "t")
+    assert [[float(r[k]) for k in ("b1", "b2", "b3")] for r in rows] == [[0.01] * 3, [100.0] * 3]
+    doc = json.loads((tmp_path / "t/result.json").read_text())
+    assert doc["method"] == "corners" and doc["used"] == doc["simulated"] == 100
+    refused(invoke(*args, "--budget", 150, "-o", tmp_path / "u"), "--budget 150", "corners scores two")
+    refused(invoke(*args, "--budget", 40, "-o", tmp_path / "u"), "--budget 40", "smaller than one evaluation")
+    refused(
+        invoke(*args[:3], "nope", "-o", tmp_path / "u"), "--method nope", "reinforce, random, cma, tpe, fixed, corners"
+    )
+    assert not (tmp_path / "u").exists()
+    assert "corners (the box's two corners)" in tuners.help_text()
 
 
 def _eval_R(world, exp, weights, n, seed) -> float:

@@ -310,6 +310,8 @@ def search(
     index = 0
     while budget.can(cost) and not (should_stop is not None and should_stop()):
         cands = tuner.ask(budget.left // cost)
+        if not cands:  # the tuner has nothing more to try
+            break
         for _ in cands:
             budget.charge(cost)  # before any is simulated
         used0 = budget.used - cost * len(cands)
