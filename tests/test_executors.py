@@ -3,10 +3,11 @@
 Each is held to the same checks: a half-done sweep finished on it ends with the
 weights of plain ``learn`` runs bit for bit, without touching the finished run;
 a tune's candidates are scored on it as in this process;
-every job is reported exactly once with its result or its error; a job whose
-worker process is killed is run again, and one whose worker dies every time is
-reported as failed, never lost (in process the worker is the driver itself, so
-that check is not made there).
+every job is reported exactly once with its result or its error, its progress
+before it; a job whose worker process is killed is run again, and one whose
+worker dies every time is reported as failed, never lost (in process the worker
+is the driver itself, so that check is not made there). The cluster is started
+once for the module and ended after it (tests/ray_cluster.py).
 """
 
 from __future__ import annotations
@@ -122,36 +123,30 @@ def test_a_half_done_sweep_finishes_with_the_weights_of_plain_runs(kind, spec, r
     assert len(rows) == 4 and all(",done," in r for r in rows)
 
 
-def test_every_job_is_reported_once_with_its_result_or_its_error(kind, request):
+def test_every_job_is_reported_once_and_a_killed_worker_is_run_again(kind, request, tmp_path):
     done, progress = {}, []
 
     def on_done(i, result, error):
         assert i not in done, f"job {i} reported twice"
         done[i] = (result, error)
 
-    with executor(kind, request) as ex:
+    with executor(kind, request) as ex:  # one session: the pool's processes, Ray's workers kept throughout
         ex.run(jobs.echo, [1, 2, "boom", 4], lambda *a: progress.append(a), on_done)
-    assert [done[i][0] for i in (0, 1, 3)] == [10, 20, 40] and done[2][0] is None
-    assert done[2][1] == "ValueError: boom" or "ValueError: boom" in done[2][1]  # Ray wraps it in a RayTaskError
-    assert all(done[i][1] is None for i in (0, 1, 3))
-    assert {(i, 2, 2) for i in (0, 1, 3)} <= set(progress) and (2, 1, 2) in progress
-
-
-def test_a_killed_worker_is_run_again_and_one_that_always_dies_is_reported(kind, request, tmp_path):
-    if kind == "inprocess":
-        pytest.skip("in process, the only worker is the driver: a killed worker is a killed command")
-    done = {}
-    with executor(kind, request) as ex:
-        ex.run(
-            jobs.die_once, [str(tmp_path / "died")], lambda *a: None, lambda i, r, e: done.update({("once", i): (r, e)})
-        )
-        ex.run(jobs.die, [0], lambda *a: None, lambda i, r, e: done.update({("always", i): (r, e)}))
-        ex.run(jobs.echo, [5], lambda *a: None, lambda i, r, e: done.update({("after", i): (r, e)}))  # fmt: skip
+        assert [done[i][0] for i in (0, 1, 3)] == [10, 20, 40] and done[2][0] is None
+        assert "ValueError: boom" in done[2][1]  # Ray wraps it in a RayTaskError
+        assert all(done[i][1] is None for i in (0, 1, 3))
+        assert {(i, 2, 2) for i in (0, 1, 3)} <= set(progress) and (2, 1, 2) in progress  # progress before the end
+        if kind == "inprocess":
+            return  # in process, the only worker is the driver: a killed worker is a killed command
+        got = {}
+        ex.run(jobs.die_once, [str(tmp_path / "died")], lambda *a: None, lambda i, r, e: got.update(once=(r, e)))
+        ex.run(jobs.die, [0], lambda *a: None, lambda i, r, e: got.update(always=(r, e)))
+        ex.run(jobs.echo, [5], lambda *a: None, lambda i, r, e: got.update(after=(r, e)))
     assert (tmp_path / "died").exists()  # it did die once ...
-    assert done[("once", 0)] == (7, None)  # ... and was run again
-    result, error = done[("always", 0)]
+    assert got["once"] == (7, None)  # ... and was run again
+    result, error = got["always"]
     assert result is None and error, error  # reported, with why
-    assert done[("after", 0)] == (50, None)  # the executor still works after it
+    assert got["after"] == (50, None)  # the executor still works after it
 
 
 def test_a_tune_scores_its_candidates_as_this_process_does(kind, request, tmp_path):
