@@ -73,7 +73,8 @@ def _never() -> bool:
 
 
 def _error(exc: BaseException) -> str:
-    return f"{type(exc).__name__}: {exc}"
+    """A job's error as ``on_done`` gets it: a PathplanError's message as it is, else with its type."""
+    return str(exc) if isinstance(exc, PathplanError) else f"{type(exc).__name__}: {exc}"
 
 
 def _check_workers(workers: int | None) -> None:
