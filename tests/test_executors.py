@@ -208,9 +208,12 @@ def test_a_pool_keeps_its_workers_for_a_with_block():
 
 
 @pytest.mark.skipif(not ray_available(), reason=NO_RAY)
-def test_a_ray_executor_owns_one_session_for_a_with_block():
+def test_a_ray_executor_owns_one_session_for_a_with_block(monkeypatch):
+    """Its own local Ray, even where RAY_ADDRESS names another (here: nothing listens there)."""
     import ray
+    from ray_cluster import free_port
 
+    monkeypatch.setenv("RAY_ADDRESS", f"127.0.0.1:{free_port()}")
     assert not ray.is_initialized()
     with RayExecutor(2) as ex:
         for _ in range(2):
