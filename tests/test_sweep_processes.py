@@ -1,7 +1,9 @@
-"""A sweep's processes: pool workers end with their driver; an unreachable Ray cluster is refused at once."""
+"""A sweep's processes: pool workers end with their driver; a killed worker's runs are run again; an unreachable
+Ray cluster is refused at once."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -14,6 +16,8 @@ import pytest
 from runs_helpers import invoke, refused
 from test_sweep_spec import write_spec
 
+from pathplan_cli.config import load_sweep
+from pathplan_cli.runs import training
 from pathplan_cli.runs.executors import ray_available
 
 SPEC = "name: t\nworlds: ['worlds/*.yaml']\nepisodes: 40000\ngrid:\n  learning.seed: [0, 1]\n"
@@ -55,6 +59,28 @@ def test_pool_workers_end_when_the_sweep_is_killed_and_a_rerun_works(tmp_path):
     res = invoke("sweep", spec, "--out", out, "--workers", "2", "-q")  # at once: no run is locked by an orphan
     assert res.exit_code == 0, res.output
     assert len(list(out.glob("*/*/before.json"))) == 4
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
+def test_a_killed_pool_worker_s_runs_are_run_again_and_end_with_the_weights_of_plain_runs(tmp_path):
+    spec = write_spec(tmp_path, SPEC)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "pathplan_cli", "sweep", str(spec), "--out", str(out), "--workers", "2", "-q",
+           "--no-plots"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 180
+    while not list(out.glob("*/*/checkpoint.json")) and time.time() < deadline:
+        time.sleep(0.05)  # a run has its first chunk
+    workers = [p for p in _children(proc.pid) if "resource_tracker" not in Path(f"/proc/{p}/cmdline").read_text()]
+    os.kill(workers[0], signal.SIGKILL)
+    _, stderr = proc.communicate(timeout=600)
+    assert proc.returncode == 0, stderr
+    assert len(list(out.glob("*/*/before.json"))) == 4
+    plain = tmp_path / "plain"
+    for p in load_sweep(spec).points:
+        training.train(training.start(p.world, p.experiment, plain / p.name))
+    for f in plain.glob("*/*/weights.json"):  # bit for bit, the runs that were killed and resumed too
+        assert json.loads(f.read_text())["final"] == json.loads((out / f.relative_to(plain)).read_text())["final"]
 
 
 def _free_port() -> int:
