@@ -55,12 +55,12 @@ def _along(p: np.ndarray, every: float = 0.5) -> np.ndarray:
     return np.concatenate(pts)
 
 
-def rank(rows: list[dict[str, float]]) -> list[int]:
-    """Difficulty rank of each row (1 = easiest): the mean over ``HARDER``'s metrics of the row's
+def rank(rows: list[dict[str, float]], harder: dict[str, int] = HARDER) -> list[int]:
+    """Difficulty rank of each row (1 = easiest): the mean over ``harder``'s metrics of the row's
     rank in that metric; ties by position."""
     n = len(rows)
     score = np.zeros(n)
-    for key, sign in HARDER.items():
+    for key, sign in harder.items():
         v = sign * np.array([r[key] for r in rows], dtype=float)
         score += np.argsort(np.argsort(v, kind="stable"), kind="stable")
     order = np.argsort(score, kind="stable")

@@ -49,10 +49,7 @@ def write(
     out: Path, n: int, seed: int, params: Params, force: bool = False, progress: Callable[[int], None] | None = None
 ) -> list[dict]:
     """Generate ``n`` worlds into ``out`` and index them; the rows of ``index.csv``."""
-    if not 1 <= n <= MAX_WORLDS:
-        raise PathplanError(f"--n must lie in [1, {MAX_WORLDS}], got {n}")
-    if not 0 <= seed <= MAX_SEED:
-        raise PathplanError(f"--seed must lie in [0, {MAX_SEED}] (it seeds NumPy's generator), got {seed}")
+    check_batch(n, seed)
     params.check()
     prepare(out, force)
     rows = []
@@ -62,22 +59,35 @@ def write(
         rows.append(_row(g, seed, i))
         if progress:
             progress(i + 1)
-    for r, k in zip(rows, rank(rows)):
-        r["difficulty_rank"] = k
-    with (out / "index.csv").open("w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS, lineterminator="\n")
-        w.writeheader()
-        w.writerows({k: _fmt(v) for k, v in r.items()} for r in rows)
+    save_index(out, rows, COLUMNS, rank(rows))
     return rows
 
 
+def check_batch(n: int, seed: int) -> None:
+    """``--n`` and ``--seed`` of a batch."""
+    if not 1 <= n <= MAX_WORLDS:
+        raise PathplanError(f"--n must lie in [1, {MAX_WORLDS}], got {n}")
+    if not 0 <= seed <= MAX_SEED:
+        raise PathplanError(f"--seed must lie in [0, {MAX_SEED}] (it seeds NumPy's generator), got {seed}")
+
+
+def save_index(out: Path, rows: list[dict], columns: list[str], ranks: list[int]) -> None:
+    """``out/index.csv``: one row per world, its ``difficulty_rank`` filled in from ``ranks``."""
+    for r, k in zip(rows, ranks):
+        r["difficulty_rank"] = k
+    with (out / "index.csv").open("w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=columns, lineterminator="\n")
+        w.writeheader()
+        w.writerows({k: _fmt(v) for k, v in r.items()} for r in rows)
+
+
 def read_index(folder: Path) -> list[dict]:
-    """The rows of ``folder/index.csv``, numbers parsed."""
+    """The rows of ``folder/index.csv``, numbers parsed (all but ``file`` and a team's ``family``)."""
     path = folder / "index.csv"
     if not path.is_file():
         raise PathplanError(f"{path}: no such file (is {folder} a folder made by `pathplan worlds generate`?)")
     with path.open(encoding="utf-8") as f:
-        return [{k: v if k == "file" else float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+        return [{k: v if k in ("file", "family") else float(v) for k, v in r.items()} for r in csv.DictReader(f)]
 
 
 def _row(g: Generated, seed: int, i: int) -> dict:
