@@ -105,9 +105,11 @@ def test_report_commands_refuse_what_is_not_a_finished_sweep(tmp_path):
     spec.write_text("methods: [cma]\nseeds: [0]\ncases: [{name: a, worlds: suite9, budgets: [100]}]\n")
     refused(invoke("report", "tuning", spec, "--out", tmp_path / "o", "--force"), "t.yaml", "cases[0].worlds", "suite9")
     spec.write_text("methods: [annealing]\nseeds: [0]\ncases: [{name: a, worlds: [fig1], budgets: [100]}]\n")
-    refused(invoke("report", "tuning", spec, "--out", tmp_path / "o", "--force"), "t.yaml", "methods")
+    refused(invoke("report", "tuning", spec, "--out", tmp_path / "o", "--force"), "t.yaml", "annealing", "cma, tpe")
     spec.write_text("methods: [cma]\nseeds: [0]\ncases: [{name: a, worlds: [fig1], budgets: [5]}]\n")
     refused(invoke("report", "tuning", spec, "--out", tmp_path / "o", "--force"), "t.yaml", "a/5/cma-s0", "--budget 5")
+    assert not (tmp_path / "o").exists()
+    refused(invoke("sweep", spec, "--out", tmp_path / "o"), "t.yaml", "a study of tunes", "pathplan report tuning")
     assert not (tmp_path / "o").exists()
 
 

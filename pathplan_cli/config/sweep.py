@@ -25,7 +25,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 from pydantic import BaseModel, Field
 
@@ -214,7 +214,12 @@ def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep spec; every run's experiment is built and checked here."""
     path = Path(path)
     source = str(path)
-    spec = parse(SweepSpec, read_yaml(path), source)
+    raw = read_yaml(path)
+    if isinstance(raw, dict) and {"methods", "cases"} <= raw.keys():
+        raise PathplanError(
+            f"{source}: a study of tunes (`methods`, `cases`), not a sweep: run it with `pathplan report tuning {path}`"
+        )
+    spec = parse(SweepSpec, raw, source)
     base = path.parent
     files = _world_files(spec, base, source)
     keys, combos = _combinations(spec, source, len(files))
@@ -256,7 +261,8 @@ class TuneStudySpec(_Strict):
     name: str = "tuning"
     description: str = ""
     experiment: str = "paper"
-    methods: Annotated[list[Literal["reinforce", "random", "cma", "tpe"]], Field(min_length=1)]
+    methods: Annotated[list[str], Field(min_length=1)]
+    """Names of tuning methods (``learn.tuners.REGISTRY``), checked with each tune's options."""
     seeds: Annotated[list[Annotated[int, Field(ge=0, strict=True)]], Field(min_length=1)]
     world_sets: dict[str, Annotated[list[str], Field(min_length=1)]] = {}
     cases: Annotated[list[TuneCase], Field(min_length=1)]

@@ -18,8 +18,7 @@ from pathplan_cli.analysis.report import SeedResult
 from pathplan_cli.config import Experiment, World
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.learn.evaluate import describe, deterministic, stochastic
-from pathplan_cli.runs import rundir as runs
-from pathplan_cli.runs import training
+from pathplan_cli.runs import rundir, training
 from pathplan_cli.runs.sweep import run_jobs
 
 
@@ -44,10 +43,10 @@ def summarise(run_dir: Path, window: int, before_episodes: int = 10_000) -> Seed
     from pathplan_cli.learn.runner import runner_for
     from pathplan_cli.runlog import read_log
 
-    world, exp = runs.load_inputs(run_dir)
+    world, exp = rundir.load_inputs(run_dir)
     log = read_log(run_dir)
     win = findings.windows(log.R, log.R_time, log.R_dist, window)
-    weights = runs.load_weights(run_dir)
+    weights = rundir.load_weights(run_dir)
     scene = Scene.build(world, exp)
     b0 = np.asarray(weights["initial"], float)
     ev = stochastic(scene, exp, b0, before_episodes, exp.learning.seed, runner=runner_for(scene, exp)[0])

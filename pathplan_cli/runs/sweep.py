@@ -30,8 +30,7 @@ from pathplan_cli.config import dump
 from pathplan_cli.config.sweep import Point, Sweep
 from pathplan_cli.core.team import is_team
 from pathplan_cli.errors import PathplanError
-from pathplan_cli.runs import estimate, executors, training
-from pathplan_cli.runs import rundir as runs
+from pathplan_cli.runs import estimate, executors, rundir, training
 from pathplan_cli.runs.estimate import Estimate
 from pathplan_cli.runs.executors import Executor
 from pathplan_cli.runs.sinks import Report
@@ -73,7 +72,7 @@ class SweepResult:
 
 def _scores(run_dir: Path) -> tuple[str, ...]:
     """The files a finished run of a sweep holds beside its run: ``before.json``, a team's ``after.json`` too."""
-    return (BEFORE, AFTER) if is_team(*runs.load_inputs(run_dir)) else (BEFORE,)
+    return (BEFORE, AFTER) if is_team(*rundir.load_inputs(run_dir)) else (BEFORE,)
 
 
 def _score(run_dir: Path, episodes: int) -> None:
@@ -83,13 +82,13 @@ def _score(run_dir: Path, episodes: int) -> None:
     from pathplan_cli.learn.evaluate import stochastic
     from pathplan_cli.learn.runner import runner_for
 
-    world, exp = runs.load_inputs(run_dir)
+    world, exp = rundir.load_inputs(run_dir)
     if is_team(world, exp):
         return _score_team(run_dir, episodes)
     scene = Scene.build(world, exp)
-    b0 = np.asarray(runs.load_weights(run_dir)["initial"], float)
+    b0 = np.asarray(rundir.load_weights(run_dir)["initial"], float)
     ev = stochastic(scene, exp, b0, episodes, exp.learning.seed, runner=runner_for(scene, exp)[0])
-    runs.write_atomic(run_dir / BEFORE, json.dumps(ev, indent=2))
+    rundir.write_atomic(run_dir / BEFORE, json.dumps(ev, indent=2))
 
 
 def _score_team(run_dir: Path, episodes: int) -> None:
@@ -100,15 +99,15 @@ def _score_team(run_dir: Path, episodes: int) -> None:
     from pathplan_cli.learn.runner import runner_for
     from pathplan_cli.learn.team_metrics import team_summary
 
-    world, exp = runs.load_inputs(run_dir)
+    world, exp = rundir.load_inputs(run_dir)
     team = TeamScene.build(world, exp)
     runner = runner_for(team, exp)[0]
-    wj = runs.load_weights(run_dir)
-    for name, b in ((BEFORE, wj["initial"]), (AFTER, runs.learned_weights(wj))):
+    wj = rundir.load_weights(run_dir)
+    for name, b in ((BEFORE, wj["initial"]), (AFTER, rundir.learned_weights(wj))):
         b = np.asarray(b, float)
         stats = team_summary(team, exp, b, episodes, exp.learning.seed, runner)
         doc = {"weights": b.tolist(), "seed": exp.learning.seed, "terms": list(team.term_names), "team": stats}
-        runs.write_atomic(run_dir / name, json.dumps(doc, indent=2))
+        rundir.write_atomic(run_dir / name, json.dumps(doc, indent=2))
 
 
 def run_job(job: tuple, report: Callable[[int, int], None], stop: Callable[[], bool]) -> dict[str, Any]:
@@ -134,7 +133,7 @@ def run_job(job: tuple, report: Callable[[int, int], None], stop: Callable[[], b
 
 
 def _same_inputs(run_dir: Path, p: Point) -> bool:
-    world, exp = runs.load_inputs(run_dir)
+    world, exp = rundir.load_inputs(run_dir)
     return dump(world) == dump(p.world) and dump(exp) == dump(p.experiment)
 
 
@@ -183,7 +182,7 @@ def prepare(sweep: Sweep, out: Path, workers: int = 1, force: bool = False) -> t
 
 def _done(run_dir: Path, total: int) -> bool:
     try:
-        done = runs.load_checkpoint(run_dir)[0].episode >= total
+        done = rundir.load_checkpoint(run_dir)[0].episode >= total
         return done and all((run_dir / f).exists() for f in _scores(run_dir))
     except PathplanError:
         return False
@@ -191,7 +190,7 @@ def _done(run_dir: Path, total: int) -> bool:
 
 def _episodes(run_dir: Path) -> int:
     try:
-        return runs.load_checkpoint(run_dir)[0].episode
+        return rundir.load_checkpoint(run_dir)[0].episode
     except PathplanError:
         return 0
 
