@@ -268,7 +268,7 @@ def test_flush_puts_every_written_episode_on_disk(tmp_path):
 def test_writer_thread_error_reaches_the_caller(tmp_path, monkeypatch):
     import pathplan_cli.runlog.writer as writer
 
-    def boom(batch):
+    def boom(*_args):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(writer.schema, "encode_batch", boom)

@@ -14,7 +14,7 @@ from pathplan_cli.core.team import TeamScene
 from pathplan_cli.learn.reinforce import LearnerState, reference_chunk, run
 from pathplan_cli.runlog import read_log
 from pathplan_cli.runlog.decode import message_to_dict, parse
-from pathplan_cli.runlog.schema import encode_team
+from pathplan_cli.runlog.schema import encode_batch
 
 ROOT = Path(__file__).resolve().parents[1]
 SWAP, CROSS = ROOT / "worlds" / "teams" / "team_swap.yaml", ROOT / "worlds" / "teams" / "team_crossing.yaml"
@@ -64,7 +64,7 @@ def test_the_log_holds_every_robots_path(tmp_path):
     run(team, exp, LearnerState.start(exp), 30, runner=reference_chunk, chunk=30,
         on_chunk=lambda batch, _s: rows.append(batch.copy()))  # fmt: skip
     batch = rows[0]
-    for i, data in enumerate(encode_team(batch, list(team.names), list(team.term_names))):
+    for i, data in enumerate(encode_batch(batch, list(team.term_names), list(team.names))):
         d = message_to_dict(parse(data))
         assert [r["name"] for r in d["robots"]] == list(team.names)
         for r, rob in enumerate(d["robots"]):

@@ -161,10 +161,5 @@ class EpisodeBatch:
 
 
 def pairs(robots: int) -> list[tuple[int, int]]:
-    """The robot pairs ``(i, j)``, ``i < j``, in the order of :attr:`TeamBatch.pair_collided`."""
+    """The robot pairs ``(i, j)``, ``i < j``, in the order of :attr:`EpisodeBatch.pair_collided`."""
     return [(i, j) for i in range(robots) for j in range(i + 1, robots)]
-
-
-class TeamBatch(EpisodeBatch):
-    """The batch of a team run (a world with ``robots:`` or interaction terms): the same record,
-    logged with every robot's path (``docs/log-schema.md``)."""

@@ -30,7 +30,7 @@ from pathplan_cli.config import Experiment, Reward, World
 from pathplan_cli.core.episode import Episode, Steps
 from pathplan_cli.core.interaction import attraction_term, repulsion_term
 from pathplan_cli.core.objective import TERMS, Scene
-from pathplan_cli.core.records import TeamBatch
+from pathplan_cli.core.records import EpisodeBatch
 from pathplan_cli.core.team_walk import TeamWalk
 from pathplan_cli.errors import PathplanError
 
@@ -159,8 +159,8 @@ class TeamScene:
         """Uniforms one episode reads: one per robot and step."""
         return self.max_steps * self.size
 
-    def new_batch(self, capacity: int) -> TeamBatch:
-        return TeamBatch.empty(capacity, self.max_steps, self.n_terms, self.size)
+    def new_batch(self, capacity: int) -> EpisodeBatch:
+        return EpisodeBatch.empty(capacity, self.max_steps, self.n_terms, self.size)
 
     def terms(self, i: int, r: np.ndarray, v_prev: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """``(K, 3 + m)`` term matrix of robot ``i`` at ``r`` after ``v_prev``, against the

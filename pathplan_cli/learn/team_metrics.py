@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from pathplan_cli.config import Experiment
-from pathplan_cli.core.records import TeamBatch, pairs
+from pathplan_cli.core.records import EpisodeBatch, pairs
 from pathplan_cli.core.team import TeamEpisode, TeamScene, team_rollout
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn.evaluate import Moments, run_frozen
@@ -35,7 +35,7 @@ def _frozen_run(team: TeamScene, experiment: Experiment, weights, episodes: int,
     run_frozen(team, experiment, rows, episodes, seed, runner, on_chunk)
 
 
-def _rows(batch: TeamBatch) -> dict[str, np.ndarray]:
+def _rows(batch: EpisodeBatch) -> dict[str, np.ndarray]:
     n = batch.n
     arrived = batch.arrived[:n].copy()
     rows = {
@@ -70,7 +70,7 @@ def team_summary(
     """:func:`team_stats` of :func:`team_episodes`, accumulated chunk by chunk (no row kept)."""
     m: dict[str, Moments] = {}
 
-    def add(batch: TeamBatch, _state) -> None:
+    def add(batch: EpisodeBatch, _state) -> None:
         for k, v in _rows(batch).items():
             m.setdefault(k, Moments()).add(v)
 
@@ -78,7 +78,7 @@ def team_summary(
     return _stats(m)
 
 
-def max_distance(batch: TeamBatch) -> np.ndarray:
+def max_distance(batch: EpisodeBatch) -> np.ndarray:
     """``(n,)``: the farthest two robots' centres were apart at any time ``t <= steps`` (how well a
     team kept together); 0 for one robot."""
     n, S = batch.n, batch.max_steps

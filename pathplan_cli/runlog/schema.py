@@ -28,7 +28,7 @@ import json
 import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 
-from pathplan_cli.core.records import EpisodeBatch, TeamBatch, pairs
+from pathplan_cli.core.records import EpisodeBatch, pairs
 
 PACKAGE = "pathplan"
 EPISODE = "pathplan.Episode"
@@ -125,9 +125,15 @@ EpisodeMessage = _build_class()
 """Generated message class of ``pathplan.Episode`` (for reading, and the reference encoder)."""
 
 
-def _outcome(batch: EpisodeBatch, i: int) -> tuple[EpisodeMessage, list[int]]:
-    """A ``pathplan.Episode`` holding row ``i``'s outcome (index, steps, arrival, rewards,
-    clearance, collision count), and the row's collision steps."""
+TERMS = ("goal", "smth", "clsn")
+"""The weight columns of one robot without interaction terms (a team adds ``rep``, ``att``)."""
+TERM_NUMBER = {name: num for name, num, _t, _d in TERMS_FIELDS}
+
+
+def encode_reference(batch: EpisodeBatch, i: int, terms=TERMS, names=None) -> bytes:
+    """Row ``i`` of ``batch`` as a ``pathplan.Episode`` through the generated class (the definition
+    :func:`encode_batch` is tested against). ``terms``: the weight columns' names; ``names``: a
+    team's robot names (every robot's path in ``robots``), None for a robot alone."""
     n = int(batch.steps[i])
     m = EpisodeMessage()
     m.index = int(batch.index[i])
@@ -138,44 +144,17 @@ def _outcome(batch: EpisodeBatch, i: int) -> tuple[EpisodeMessage, list[int]]:
     m.min_clearance = float(batch.min_clearance[i])
     cs = batch.collision_steps(i)
     m.n_collisions = len(cs)
-    return m, cs
-
-
-def encode_reference(batch: EpisodeBatch, i: int) -> bytes:
-    """Row ``i`` of ``batch`` as a ``pathplan.Episode`` through the generated class."""
-    n = int(batch.steps[i])
-    m, cs = _outcome(batch, i)
     for name in ("b_before", "b_after", "eligibility"):
         t = getattr(m, name)
-        t.goal, t.smth, t.clsn = (float(v) for v in getattr(batch, name)[i])
-    m.x.extend(batch.positions[i, : n + 1, 0].tolist())
-    m.y.extend(batch.positions[i, : n + 1, 1].tolist())
-    m.vx.extend(batch.velocities[i, :n, 0].tolist())
-    m.vy.extend(batch.velocities[i, :n, 1].tolist())
+        for term, v in zip(terms, getattr(batch, name)[i].tolist(), strict=True):
+            setattr(t, term, v)
     m.collision_steps.extend(cs)
-    return m.SerializeToString()
-
-
-def encode_team(batch: TeamBatch, names: list[str], terms: list[str]) -> list[bytes]:
-    """A team's ``batch.n`` rows through the generated class: the team's fields as for one robot
-    (robot 0's path in ``x``, ``y``), the weights and eligibility with their ``rep``/``att``
-    columns (``terms``: the objective's column names), every robot's path in ``robots``
-    (``names``) and the collisions between them."""
-    pair = pairs(batch.robots)
-    out = []
-    for i in range(batch.n):
-        n = int(batch.steps[i])
-        m, cs = _outcome(batch, i)
-        for name in ("b_before", "b_after", "eligibility"):
-            t = getattr(m, name)
-            for term, v in zip(terms, getattr(batch, name)[i].tolist(), strict=True):
-                setattr(t, term, v)
-        m.collision_steps.extend(cs)
-        s0 = int(batch.robot_steps[i, 0])
-        m.x.extend(batch.robot_positions[i, 0, : s0 + 1, 0].tolist())
-        m.y.extend(batch.robot_positions[i, 0, : s0 + 1, 1].tolist())
-        m.vx.extend(batch.robot_velocities[i, 0, :s0, 0].tolist())
-        m.vy.extend(batch.robot_velocities[i, 0, :s0, 1].tolist())
+    s0 = int(batch.robot_steps[i, 0])  # x, y, vx, vy: robot 0's path
+    m.x.extend(batch.robot_positions[i, 0, : s0 + 1, 0].tolist())
+    m.y.extend(batch.robot_positions[i, 0, : s0 + 1, 1].tolist())
+    m.vx.extend(batch.robot_velocities[i, 0, :s0, 0].tolist())
+    m.vy.extend(batch.robot_velocities[i, 0, :s0, 1].tolist())
+    if names is not None:
         for r in range(batch.robots):
             k = int(batch.robot_steps[i, r])
             rob = m.robots.add(name=names[r])
@@ -187,13 +166,13 @@ def encode_team(batch: TeamBatch, names: list[str], terms: list[str]) -> list[by
             rob.min_clearance = float(batch.robot_min_clearance[i, r])
             rob.R, rob.R_time, rob.R_dist = (float(batch.robot_R[i, r]), float(batch.robot_R_time[i, r]),
                                              float(batch.robot_R_dist[i, r]))  # fmt: skip
+        pair = pairs(batch.robots)
         for p, t in zip(*np.nonzero(batch.pair_collided[i, :, :n])):
             a, b = pair[p]
             m.robot_collisions.add(a=a, b=b, step=int(t) + 1)
         if np.isfinite(batch.min_robot_distance[i]):
             m.min_robot_distance = float(batch.min_robot_distance[i])
-        out.append(m.SerializeToString())
-    return out
+    return m.SerializeToString()
 
 
 # ------------------------------------------------------------------- fast encoder
@@ -213,79 +192,137 @@ def _varint(v: int) -> bytes:
             return bytes(out)
 
 
-_TERMS_LEN = 27  # three (1-byte tag + 8-byte double)
-HEAD = np.dtype(
-    [
-        ("t_index", "u1"),
-        ("index", "<u8"),
-        ("t_steps", "u1"),
-        ("steps", "<u4"),
-        ("t_arrived", "u1"),
-        ("arrived", "u1"),
-        ("t_arrival", "u1"),
-        ("arrival_time", "<i4"),
-        ("t_R", "u1"),
-        ("R", "<f8"),
-        ("t_R_time", "u1"),
-        ("R_time", "<f8"),
-        ("t_R_dist", "u1"),
-        ("R_dist", "<f8"),
-        ("t_clear", "u1"),
-        ("min_clearance", "<f8"),
-        ("t_ncol", "u1"),
-        ("n_collisions", "<u4"),
-    ]
+def head_dtype(terms: int = 3) -> np.dtype:
+    """Fixed-width part of one message (fields 1-12) with ``terms`` doubles in each ``Terms``:
+    149 bytes for 3 (a robot alone), 176 for 4, 203 for 5."""
+    return np.dtype(
+        [
+            ("t_index", "u1"),
+            ("index", "<u8"),
+            ("t_steps", "u1"),
+            ("steps", "<u4"),
+            ("t_arrived", "u1"),
+            ("arrived", "u1"),
+            ("t_arrival", "u1"),
+            ("arrival_time", "<i4"),
+            ("t_R", "u1"),
+            ("R", "<f8"),
+            ("t_R_time", "u1"),
+            ("R_time", "<f8"),
+            ("t_R_dist", "u1"),
+            ("R_dist", "<f8"),
+            ("t_clear", "u1"),
+            ("min_clearance", "<f8"),
+            ("t_ncol", "u1"),
+            ("n_collisions", "<u4"),
+        ]
+        + [
+            item
+            for name in ("b_before", "b_after", "eligibility")
+            for item in [(f"t_{name}", "u1"), (f"l_{name}", "u1")]
+            + [x for k in range(terms) for x in ((f"t_{name}{k}", "u1"), (f"{name}{k}", "<f8"))]
+        ]
+    )
+
+
+def head_tags(terms=TERMS) -> dict[str, int]:
+    """The tag and length bytes of :func:`head_dtype` for the weight columns ``terms``."""
+    tags = {
+        "t_index": _tag(1, 1),
+        "t_steps": _tag(2, 5),
+        "t_arrived": _tag(3, 0),
+        "t_arrival": _tag(4, 5),
+        "t_R": _tag(5, 1),
+        "t_R_time": _tag(6, 1),
+        "t_R_dist": _tag(7, 1),
+        "t_clear": _tag(8, 1),
+        "t_ncol": _tag(9, 5),
+    }
+    for num, name in ((10, "b_before"), (11, "b_after"), (12, "eligibility")):
+        tags[f"t_{name}"] = _tag(num, 2)
+        tags[f"l_{name}"] = 9 * len(terms)
+        for k, term in enumerate(terms):
+            tags[f"t_{name}{k}"] = _tag(TERM_NUMBER[term], 1)
+    return tags
+
+
+HEAD = head_dtype(3)
+"""The head of a robot alone's message, 149 bytes."""
+HEAD_TAGS = head_tags(TERMS)
+HEAD_TERMS = (TERMS, (*TERMS, "rep"), (*TERMS, "att"), (*TERMS, "rep", "att"))
+"""The weight columns a head can have (a team's interaction terms: repulsion, attraction, both)."""
+
+_TAG_X, _TAG_Y, _TAG_VX, _TAG_VY, _TAG_CS, _TAG_ROBOT, _TAG_PAIR = (
+    _varint(_tag(k, 2)) for k in (13, 14, 15, 16, 17, 18, 19)
+)
+_TAG_MIN_DIST = _varint(_tag(20, 1))
+_R_TAG_X, _R_TAG_Y, _R_TAG_CS = (_varint(_tag(k, 2)) for k in (2, 3, 6))
+ROBOT_TAIL = np.dtype(
+    [("t_arrived", "u1"), ("arrived", "u1"), ("t_arrival", "u1"), ("arrival_time", "<i4")]
     + [
-        item
-        for name in ("b_before", "b_after", "eligibility")
-        for item in [(f"t_{name}", "u1"), (f"l_{name}", "u1")]
-        + [x for k in range(3) for x in ((f"t_{name}{k}", "u1"), (f"{name}{k}", "<f8"))]
+        x
+        for k, name in enumerate(("min_clearance", "R", "R_time", "R_dist"))
+        for x in ((f"t_{name}", "u1"), (name, "<f8"))
     ]
 )
-"""Fixed-width scalar part of one message (fields 1-12), 149 bytes."""
+"""Fixed-width end of an ``Episode.Robot`` (fields 4, 5, 7-10), 43 bytes."""
+_ROBOT_TAIL_TAGS = {"t_arrived": _tag(4, 0), "t_arrival": _tag(5, 5), "t_min_clearance": _tag(7, 1),
+                    "t_R": _tag(8, 1), "t_R_time": _tag(9, 1), "t_R_dist": _tag(10, 1)}  # fmt: skip
+_LENS: list[bytes] = []
 
-HEAD_TAGS = {
-    "t_index": _tag(1, 1),
-    "t_steps": _tag(2, 5),
-    "t_arrived": _tag(3, 0),
-    "t_arrival": _tag(4, 5),
-    "t_R": _tag(5, 1),
-    "t_R_time": _tag(6, 1),
-    "t_R_dist": _tag(7, 1),
-    "t_clear": _tag(8, 1),
-    "t_ncol": _tag(9, 5),
-}
-for _num, _name in ((10, "b_before"), (11, "b_after"), (12, "eligibility")):
-    HEAD_TAGS[f"t_{_name}"] = _tag(_num, 2)
-    HEAD_TAGS[f"l_{_name}"] = _TERMS_LEN
-    HEAD_TAGS[f"t_{_name}0"] = _tag(1, 1)
-    HEAD_TAGS[f"t_{_name}1"] = _tag(2, 1)
-    HEAD_TAGS[f"t_{_name}2"] = _tag(3, 1)
 
-_TAG_X, _TAG_Y, _TAG_VX, _TAG_VY, _TAG_CS = (_varint(_tag(k, 2)) for k in (13, 14, 15, 16, 17))
-_LEN_CACHE: dict[int, bytes] = {}
+def _lengths(n: int) -> list[bytes]:
+    """Varints of ``0 .. n`` (at least), by index: a list lookup is the cheapest per row."""
+    if len(_LENS) <= n:
+        _LENS.extend(_varint(k) for k in range(len(_LENS), 2 * n + 64))
+    return _LENS
 
 
 def _len_bytes(n: int) -> bytes:
-    b = _LEN_CACHE.get(n)
-    if b is None:
-        b = _LEN_CACHE[n] = _varint(n)
-    return b
+    return _lengths(n)[n]
 
 
-def encode_batch(batch: EpisodeBatch) -> list[bytes]:
+def _bytes(a: np.ndarray) -> memoryview:
+    """The bytes of ``a`` (made contiguous), without another copy: slices of it go into joins."""
+    return memoryview(np.ascontiguousarray(a)).cast("B")
+
+
+def _coordinates(pos: np.ndarray, vel: np.ndarray, steps: int):
+    """x, y of ``pos`` (n, S+1, 2) and vx, vy of ``vel`` (n, S, 2), up to ``steps`` steps, as bytes
+    of contiguous rows, and the row widths [bytes]."""
+    out = [_bytes(a[:, :w, k]) for a, w in ((pos, steps + 1), (vel, steps)) for k in (0, 1)]
+    return (*out, 8 * (steps + 1), 8 * steps)
+
+
+def _steps_varints(collided: np.ndarray, steps: np.ndarray) -> tuple[bytes, list[int], np.ndarray]:
+    """The packed varints of every row's collision times ``t`` (1-based, ``t <= steps``): one
+    string for all rows, each row's end in it, and each row's count."""
+    hit = collided & (np.arange(collided.shape[1]) < steps[:, None])
+    rows, t = np.nonzero(hit)
+    t = (t + 1).astype(np.uint64)
+    width = 1 + (t >= 1 << 7) + (t >= 1 << 14) + (t >= 1 << 21)
+    groups = np.stack([(t >> (7 * k)) & 0x7F for k in range(4)], axis=1).astype(np.uint8)
+    groups[:, :3] |= np.uint8(0x80) * (np.arange(1, 4) < width[:, None])
+    data = groups[np.arange(4) < width[:, None]].tobytes()
+    ends = np.cumsum(np.bincount(rows, weights=width, minlength=len(steps))).astype(np.int64)
+    return data, ends.tolist(), np.bincount(rows, minlength=len(steps))
+
+
+def encode_batch(batch: EpisodeBatch, terms=TERMS, names=None) -> list[bytes]:
     """The ``batch.n`` filled rows as ``pathplan.Episode`` wire bytes, one per episode.
 
-    Decodes to the message :func:`encode_reference` builds; the bytes differ where
-    a scalar is zero (written here, left out there).
+    ``terms``: the names of the weight columns (``batch.b_after.shape[1]`` of them); ``names``: a
+    team's robot names, every robot's path then written in ``robots``, or None (a robot alone).
+    Decodes to the message :func:`encode_reference` builds; the bytes differ where a scalar is zero
+    (written here, left out there) and in the order of a robot's fields (its scalars last).
     """
     n = batch.n
-    head = np.zeros(n, HEAD)
-    for k, v in HEAD_TAGS.items():
+    dt = head_dtype(len(terms))
+    head = np.zeros(n, dt)
+    for k, v in head_tags(terms).items():
         head[k] = v
     steps = batch.steps[:n]
-    collided = batch.collided[:n] & (np.arange(batch.max_steps) < steps[:, None])
-    ncol = collided.sum(axis=1)
+    cs_data, cs_ends, ncol = _steps_varints(batch.collided[:n], steps)
     head["index"] = batch.index[:n]
     head["steps"] = steps
     head["arrived"] = batch.arrived[:n]
@@ -295,30 +332,91 @@ def encode_batch(batch: EpisodeBatch) -> list[bytes]:
     head["n_collisions"] = ncol
     for name in ("b_before", "b_after", "eligibility"):
         a = getattr(batch, name)[:n]
-        for k in range(3):
+        for k in range(len(terms)):
             head[f"{name}{k}"] = a[:, k]
-    hb = head.tobytes()
-    H = HEAD.itemsize
-    # contiguous per-coordinate rows, so each slice is one memcpy
-    px = np.ascontiguousarray(batch.positions[:n, :, 0])
-    py = np.ascontiguousarray(batch.positions[:n, :, 1])
-    vx = np.ascontiguousarray(batch.velocities[:n, :, 0])
-    vy = np.ascontiguousarray(batch.velocities[:n, :, 1])
+    hb, H = _bytes(head), dt.itemsize
+    s0 = batch.robot_steps[:n, 0]
+    top = int(s0.max(initial=0))
+    px, py, vx, vy, wp, wv = _coordinates(batch.robot_positions[:n, 0], batch.robot_velocities[:n, 0], top)
+    team = [] if names is None else _robot_parts(batch, names)
+    s0_l = s0.tolist()
+    L, join = _lengths(max(8 * (top + 1), int(cs_ends[-1]) if n else 0)), b"".join
     out = []
-    steps_l = steps.tolist()
-    ncol_l = ncol.tolist()
-    join = b"".join
+    c0 = 0
     for i in range(n):
-        s = steps_l[i]
-        lp = _len_bytes(8 * (s + 1))
-        parts = [hb[i * H : (i + 1) * H], _TAG_X, lp, px[i, : s + 1].tobytes(), _TAG_Y, lp, py[i, : s + 1].tobytes()]
+        s = s0_l[i]
+        a, b = i * wp, i * wp + 8 * (s + 1)
+        lp = L[8 * (s + 1)]
+        parts = [hb[i * H : (i + 1) * H], _TAG_X, lp, px[a:b], _TAG_Y, lp, py[a:b]]
         if s:
-            lv = _len_bytes(8 * s)
-            parts += [_TAG_VX, lv, vx[i, :s].tobytes(), _TAG_VY, lv, vy[i, :s].tobytes()]
-        if ncol_l[i]:
-            cs = join(_varint(t) for t in (np.flatnonzero(collided[i, :s]) + 1).tolist())
-            parts += [_TAG_CS, _len_bytes(len(cs)), cs]
+            a, b = i * wv, i * wv + 8 * s
+            lv = L[8 * s]
+            parts += [_TAG_VX, lv, vx[a:b], _TAG_VY, lv, vy[a:b]]
+        c1 = cs_ends[i]
+        if c1 > c0:
+            parts += [_TAG_CS, L[c1 - c0], cs_data[c0:c1]]
+            c0 = c1
+        if team:
+            parts += team[i]
         out.append(join(parts))
+    return out
+
+
+def _robot_parts(batch: EpisodeBatch, names) -> list[list[bytes]]:
+    """Per row: the wire parts of every robot (field 18), the robot-robot collisions (19) and the
+    closest approach (20, when finite)."""
+    n, R = batch.n, batch.robots
+    steps = batch.robot_steps[:n]
+    tail = np.zeros((n, R), ROBOT_TAIL)
+    for k, v in _ROBOT_TAIL_TAGS.items():
+        tail[k] = v
+    tail["arrived"] = batch.robot_arrived[:n]
+    tail["arrival_time"] = np.where(batch.robot_arrived[:n], steps, -1)
+    tail["min_clearance"] = batch.robot_min_clearance[:n]
+    tail["R"], tail["R_time"], tail["R_dist"] = batch.robot_R[:n], batch.robot_R_time[:n], batch.robot_R_dist[:n]
+    tb, T = _bytes(tail), ROBOT_TAIL.itemsize
+    S1 = int(steps.max(initial=0)) + 1
+    px, py = _bytes(batch.robot_positions[:n, :, :S1, 0]), _bytes(batch.robot_positions[:n, :, :S1, 1])
+    cs_data, cs_ends, _ = _steps_varints(batch.robot_collided[:n].reshape(n * R, -1), steps.reshape(-1))
+    name_parts = [b"\x0a" + _len_bytes(len(nm.encode())) + nm.encode() for nm in names]
+    pair = pairs(R)
+    within = np.arange(batch.max_steps) < batch.steps[:n, None, None]
+    pair_rows, pair_p, pair_t = np.nonzero(batch.pair_collided[:n] & within)
+    pair_msgs = [
+        b"".join((_TAG_PAIR, _len_bytes(len(sub)), sub))
+        for sub in (
+            b"".join((b"\x08", _varint(pair[p][0]), b"\x10", _varint(pair[p][1]), b"\x18", _varint(t + 1)))
+            for p, t in zip(pair_p.tolist(), pair_t.tolist())
+        )
+    ]
+    pair_ends = np.cumsum(np.bincount(pair_rows, minlength=n)).tolist()
+    dist = batch.min_robot_distance[:n]
+    dist_bytes = np.asarray(dist, "<f8").tobytes()
+    finite = np.isfinite(dist).tolist()
+    L, join = _len_bytes, b"".join
+    out = []
+    c0 = p0 = 0
+    for i in range(n):
+        parts = []
+        for r in range(R):
+            j = i * R + r
+            k = int(steps[i, r])
+            a, b = j * 8 * S1, j * 8 * S1 + 8 * (k + 1)
+            lp = L(8 * (k + 1))
+            sub = [name_parts[r], _R_TAG_X, lp, px[a:b], _R_TAG_Y, lp, py[a:b]]
+            c1 = cs_ends[j]
+            if c1 > c0:
+                sub += [_R_TAG_CS, L(c1 - c0), cs_data[c0:c1]]
+                c0 = c1
+            sub.append(tb[j * T : (j + 1) * T])
+            body = join(sub)
+            parts += [_TAG_ROBOT, L(len(body)), body]
+        p1 = pair_ends[i]
+        parts += pair_msgs[p0:p1]
+        p0 = p1
+        if finite[i]:
+            parts += [_TAG_MIN_DIST, dist_bytes[8 * i : 8 * i + 8]]
+        out.append(parts)
     return out
 
 

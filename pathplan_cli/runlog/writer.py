@@ -1,12 +1,13 @@
 """Writing a run's log: :class:`RunLog`, one MCAP file after another (docs/log-schema.md).
 
 Writing happens on a writer thread fed by a bounded queue: ``write(batch)``
-copies the batch and returns; the thread encodes (:func:`schema.encode_batch`),
-compresses (zstd, 1 MiB chunks) and flushes every ``flush_every`` episodes, so a
-run that is interrupted (Ctrl-C, SIGTERM, SIGKILL) leaves a log readable up to
-its last flushed chunk. The world and experiment are also in each file's
-``pathplan`` metadata record, written before any chunk, so a log killed before
-its first flush still names them. Only the public ``mcap.writer.Writer`` API is used.
+copies the batch and returns; the thread encodes the batch at once
+(:func:`schema.encode_batch`, a team's robots included), hands the messages to the
+file in bulk (:class:`~pathplan_cli.runlog.mcapfile.McapFile`: zstd, 1 MiB chunks) and
+flushes every ``flush_every`` episodes, so a run that is interrupted (Ctrl-C, SIGTERM,
+SIGKILL) leaves a log readable up to its last flushed chunk. The world and experiment
+are also in each file's ``pathplan`` metadata record, written before any chunk, so a
+log killed before its first flush still names them.
 """
 
 from __future__ import annotations
@@ -22,12 +23,12 @@ from typing import Any
 
 import numpy as np
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
-from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from pathplan_cli import __version__
 from pathplan_cli.config import Experiment, World
-from pathplan_cli.core.records import EpisodeBatch, TeamBatch
+from pathplan_cli.core.records import EpisodeBatch
+from pathplan_cli.core.team import is_team
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.runlog import field as field_log
 from pathplan_cli.runlog import schema
@@ -44,6 +45,7 @@ from pathplan_cli.runlog.files import (
     log_time,
     next_seq,
 )
+from pathplan_cli.runlog.mcapfile import McapFile
 from pathplan_cli.runlog.scenes import path_scene, world_scene
 
 
@@ -61,12 +63,11 @@ def _config_json(world: World, experiment: Experiment, first_episode: int | None
 class _LogFile:
     """One MCAP file of the run (used by the writer thread only)."""
 
-    def __init__(self, path: Path, world: World, experiment: Experiment, chunk_size: int, compression: CompressionType):
+    def __init__(self, path: Path, world: World, experiment: Experiment, chunk_size: int, compression: str):
         self.path = path
         self.world, self.experiment = world, experiment
         self.stream = open(path, "xb")  # never overwrite a log
-        w = self.w = Writer(self.stream, chunk_size=chunk_size, compression=compression)
-        w.start(profile="", library=f"pathplan {__version__}")
+        w = self.w = McapFile(self.stream, f"pathplan {__version__}", chunk_size, compression)
         scene_fds = build_file_descriptor_set(SceneUpdate).SerializeToString()
         ids = {
             "episode": w.register_schema(schema.EPISODE, "protobuf", schema.file_descriptor_set()),
@@ -101,14 +102,14 @@ class _LogFile:
         """The once-per-file messages, stamped at the file's first episode."""
         t = log_time(first_episode)
         cfg = json.dumps(_config_json(self.world, self.experiment, first_episode)).encode()
-        self.w.add_message(self.ch_config, t, cfg, t)
-        self.w.add_message(self.ch_world, t, world_scene(self.world, t).SerializeToString(), t)
+        self.w.add_message(self.ch_config, t, cfg)
+        self.w.add_message(self.ch_world, t, world_scene(self.world, t).SerializeToString())
         self.started = True
 
     def progress(self, episodes: int, b: list[float]) -> None:
         t = log_time(max(episodes - 1, 0))
         msg = json.dumps({"episodes": episodes, "wall_time": time.time(), "b": b}).encode()
-        self.w.add_message(self.ch_progress, t, msg, t)
+        self.w.add_message(self.ch_progress, t, msg)
 
     def field(self, episodes: int, b: np.ndarray) -> None:
         """``/field`` and ``/field_scene`` after ``episodes`` episodes."""
@@ -116,9 +117,9 @@ class _LogFile:
         cells = tuple(self.experiment.objective.weight_field.cells)
         W, H = float(self.world.arena.width), float(self.world.arena.height)
         terms = ["goal", "smth", "clsn"] + [name for name, _ in self.experiment.objective.interaction_terms()]
-        self.w.add_message(self.ch_field, t, field_log.encode(episodes, b, cells, W, H, terms), t)
+        self.w.add_message(self.ch_field, t, field_log.encode(episodes, b, cells, W, H, terms))
         up = field_log.scene(b, cells, W, H, self.experiment.objective.weights, t)
-        self.w.add_message(self.ch_field_scene, t, up.SerializeToString(), t)
+        self.w.add_message(self.ch_field_scene, t, up.SerializeToString())
 
     def finish(self) -> None:
         try:
@@ -176,8 +177,7 @@ class RunLog:
             raise PathplanError(
                 "RunLog: path_every >= 0, flush_every >= 1 and episodes_per_file >= 1 (or None) expected"
             )
-        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}.get(compression)
-        if comp is None:
+        if compression not in ("zstd", "lz4", "none"):
             raise PathplanError(f"RunLog: compression must be zstd, lz4 or none, got {compression!r}")
         self.run_dir = Path(run_dir)
         try:
@@ -190,7 +190,7 @@ class RunLog:
         self._seq = next_seq(existing)
         self.world, self.experiment = world, experiment
         self.path_every, self.episodes_per_file, self.flush_every = path_every, episodes_per_file, flush_every
-        self._chunk_size, self._compression = chunk_size, comp
+        self._chunk_size, self._compression = chunk_size, compression
         self.files: list[Path] = []
         self._file = self._open()  # in the caller's thread: a bad directory fails here, not later
         self._queue: queue.Queue[EpisodeBatch | _Field | _FlushRequest | None] = queue.Queue(maxsize=max(1, queue_size))
@@ -201,8 +201,9 @@ class RunLog:
         self._last: tuple[int, bytes] | None = None  # last episode and its /path
         self._last_path = -1
         self._last_b: list[float] = list(experiment.objective.initial_weights())
-        self._team_names = [r.name for r in world.team]
-        self._team_terms = ["goal", "smth", "clsn"] + [name for name, _ in experiment.objective.interaction_terms()]
+        # a team's messages hold every robot (docs/log-schema.md); the weight columns name their terms
+        self._names = [r.name for r in world.team] if is_team(world, experiment) else None
+        self._terms = list(schema.TERMS) + [name for name, _ in experiment.objective.interaction_terms()]
         self._thread = threading.Thread(target=self._run, name="pathplan-log-writer", daemon=True)
         self._thread.start()
 
@@ -310,10 +311,7 @@ class RunLog:
     def _write_batch(self, batch: EpisodeBatch) -> None:
         """Episodes in segments that end at a file limit, a ``/path`` episode or a flush, so
         the file stays in ``log_time`` order and each segment is one bulk append."""
-        if isinstance(batch, TeamBatch):  # every robot's path (docs/log-schema.md)
-            msgs = schema.encode_team(batch, self._team_names, self._team_terms)
-        else:
-            msgs = schema.encode_batch(batch)
+        msgs = schema.encode_batch(batch, self._terms, self._names)
         index = batch.index[: batch.n]
         n = batch.n
         every = self.path_every
@@ -332,8 +330,7 @@ class RunLog:
             nxt = [p for p in paths if i <= p < j]
             if nxt:
                 j = min(nxt) + 1  # the path right after its episode
-            for k, t, data in zip(index[i:j].tolist(), (index[i:j] * NS_PER_EPISODE).tolist(), msgs[i:j]):
-                f.w.add_message(f.ch_episode, t, data, t, k & 0xFFFFFFFF)
+            f.w.add_messages(f.ch_episode, index[i:j] * NS_PER_EPISODE, msgs[i:j], index[i:j] & 0xFFFFFFFF)
             f.episodes += j - i
             self._since_flush += j - i
             if j - 1 in paths:
@@ -364,7 +361,7 @@ class RunLog:
 
     def _write_path(self, batch: EpisodeBatch, i: int) -> None:
         t = log_time(batch.index[i])
-        self._file.w.add_message(self._file.ch_path, t, self._path_update(batch, i), t)
+        self._file.w.add_message(self._file.ch_path, t, self._path_update(batch, i))
         self._last_path = int(batch.index[i])
 
     def _flush(self, episodes: int) -> None:
@@ -386,7 +383,7 @@ class RunLog:
             k, path = self._last
             if self.path_every and self._last_path != k:
                 t = log_time(k)
-                f.w.add_message(f.ch_path, t, path, t)
+                f.w.add_message(f.ch_path, t, path)
                 self._last_path = k
             f.progress(k + 1, self._last_b)
         f.finish()

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from pathplan_cli.config import Experiment, World
-from pathplan_cli.core.records import EpisodeBatch, TeamBatch
+from pathplan_cli.core.records import EpisodeBatch
 from pathplan_cli.core.team import build_scene
 from pathplan_cli.learn.reinforce import LearnerState
 from pathplan_cli.learn.runner import runner_for
@@ -26,9 +26,7 @@ from pathplan_cli.learn.runner import runner_for
 
 def robot_steps(batch: EpisodeBatch) -> int:
     """Steps the robots took in ``batch``, summed over robots (one robot: the episodes' steps)."""
-    if isinstance(batch, TeamBatch):
-        return int(batch.robot_steps[: batch.n].sum())
-    return int(batch.steps[: batch.n].sum())
+    return int(batch.robot_steps[: batch.n].sum())  # a robot alone: a view of its steps
 
 
 def bench_learn(world: World, experiment: Experiment, episodes: int, repeats: int) -> dict:

@@ -26,7 +26,7 @@ import zstandard
 
 from pathplan_cli.config import Experiment, World
 from pathplan_cli.core.objective import Scene
-from pathplan_cli.core.records import EpisodeBatch, TeamBatch
+from pathplan_cli.core.records import EpisodeBatch
 from pathplan_cli.core.team import TeamScene
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.learn.reinforce import ChunkRunner, LearnerState, run
@@ -90,10 +90,10 @@ def human_time(s: float) -> str:
 
 def _messages(scene: Scene, batch: EpisodeBatch) -> list[bytes]:
     """The ``/episode`` messages the log writer makes of ``batch``."""
-    from pathplan_cli.runlog.schema import encode_batch, encode_team
+    from pathplan_cli.runlog.schema import encode_batch
 
-    if isinstance(batch, TeamBatch):
-        return encode_team(batch, list(scene.names), list(scene.term_names))
+    if isinstance(scene, TeamScene):
+        return encode_batch(batch, list(scene.term_names), list(scene.names))
     return encode_batch(batch)
 
 
