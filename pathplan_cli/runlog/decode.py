@@ -1,10 +1,12 @@
 """``/episode`` messages -> one NumPy row of scalars per episode.
 
 Messages written by :func:`schema.encode_batch` begin with its fixed-width
-149-byte head (fields 1-12, every tag byte in its place); those heads are read
-as one NumPy structured array. Any other valid encoding of ``pathplan.Episode``
-goes through the protobuf class, and so does every message in
-:func:`rows_protobuf`, the plain definition the fast path is tested against.
+head (fields 1-12, every tag byte in its place; 149 bytes for a robot alone, more
+with a team's interaction weights); those heads are read as one NumPy structured
+array. Any other valid encoding of ``pathplan.Episode`` (a team's messages before the
+bulk encoder wrote them, another writer's) goes through the protobuf class, and so
+does every message in :func:`rows_protobuf`, the plain definition the fast path is
+tested against.
 """
 
 from __future__ import annotations
@@ -32,22 +34,23 @@ SCALARS = np.dtype(
         ("file", "<i4"),
     ]
 )
-"""``interaction_b_*``: a team's ``(b_rep, b_att)`` (0 where absent, and for one robot: such a message
-never has the fixed-width head, so it is decoded through protobuf)."""
+"""``interaction_b_*``: a team's ``(b_rep, b_att)`` (0 where absent, and for one robot)."""
 _TERMS = ("b_before", "b_after", "eligibility")
 
 
-def _tag_mask() -> tuple[np.ndarray, np.ndarray]:
-    """Which bytes of the head are tags and length prefixes, and their values."""
-    probe = np.zeros(1, schema.HEAD)
-    mask = np.zeros(schema.HEAD.itemsize, bool)
-    for name, tag in schema.HEAD_TAGS.items():
+def _layout(terms: tuple[str, ...]) -> tuple[np.dtype, np.ndarray, np.ndarray]:
+    """A head with the weight columns ``terms``: its dtype, which of its bytes are tags and length
+    prefixes, and their values."""
+    dt = schema.head_dtype(len(terms))
+    probe = np.zeros(1, dt)
+    mask = np.zeros(dt.itemsize, bool)
+    for name, tag in schema.head_tags(terms).items():
         probe[name] = tag
-        mask[schema.HEAD.fields[name][1]] = True
-    return mask, probe.view(np.uint8)[mask]
+        mask[dt.fields[name][1]] = True
+    return dt, mask, probe.view(np.uint8)[mask]
 
 
-_TAG_MASK, _TAG_BYTES = _tag_mask()
+_LAYOUTS = [(terms, *_layout(terms)) for terms in schema.HEAD_TERMS]
 
 
 def parse(data: bytes):
@@ -102,31 +105,50 @@ def rows_protobuf(datas: list[bytes], fid: int) -> tuple[np.ndarray, int]:
 
 
 def rows_fast(datas: list[bytes], fid: int) -> tuple[np.ndarray, int]:
-    """Rows of the messages ``datas``, in order: heads in bulk, the others through protobuf;
+    """:func:`rows_in` of the messages ``datas``."""
+    ends = np.cumsum(np.fromiter(map(len, datas), np.int64, len(datas)))
+    return rows_in(b"".join(datas), ends - np.diff(ends, prepend=0), ends, fid)
+
+
+def rows_in(data: bytes, starts: np.ndarray, ends: np.ndarray, fid: int) -> tuple[np.ndarray, int]:
+    """Rows of the messages ``data[starts[k]:ends[k]]``, in order: fixed-width heads (of any
+    weight columns in ``schema.HEAD_TERMS``) in bulk, the others through protobuf;
     ``(rows, undecodable count)``."""
-    m = len(datas)
-    H = schema.HEAD.itemsize
-    lens = np.fromiter(map(len, datas), np.int64, m)
-    starts = np.cumsum(lens) - lens
-    buf = np.frombuffer(b"".join(datas), np.uint8)
-    cand = np.flatnonzero(lens >= H)
-    raw = buf[starts[cand, None] + np.arange(H)]
-    ok = (raw[:, _TAG_MASK] == _TAG_BYTES).all(axis=1)
-    head = np.ascontiguousarray(raw[ok]).view(schema.HEAD).ravel()
-    sel = cand[ok]
+    m = len(starts)
+    buf = np.frombuffer(data, np.uint8)
+    lens = ends - starts
     rows = _empty(m, fid)
-    for name in ("index", "steps", "n_collisions", "min_clearance", "R", "R_time", "R_dist"):
-        rows[name][sel] = head[name]
-    arrived = head["arrived"] != 0
-    rows["arrived"][sel] = arrived
-    rows["arrival_time"][sel] = np.where(arrived, head["arrival_time"], -1)
-    for name in _TERMS:
-        for k in range(3):
-            rows[name][sel, k] = head[f"{name}{k}"]
+    todo = np.ones(m, bool)
+    for terms, dt, mask, tags in _LAYOUTS:
+        cand = np.flatnonzero(todo & (lens >= dt.itemsize))
+        if not len(cand):
+            continue
+        raw = np.lib.stride_tricks.sliding_window_view(buf, dt.itemsize)[starts[cand]]  # one row copy each
+        ok = (raw[:, mask] == tags).all(axis=1)
+        sel = cand if ok.all() else cand[ok]
+        if not len(sel):
+            continue
+        head = (raw if len(sel) == len(cand) else raw[ok]).view(dt).ravel()
+        if len(sel) == m:
+            sel = slice(None)
+        todo[sel] = False
+        for name in ("index", "steps", "n_collisions", "min_clearance", "R", "R_time", "R_dist"):
+            rows[name][sel] = head[name]
+        arrived = head["arrived"] != 0
+        rows["arrived"][sel] = arrived
+        rows["arrival_time"][sel] = np.where(arrived, head["arrival_time"], -1)
+        for name in _TERMS:
+            for k, term in enumerate(terms):
+                if k < 3:
+                    rows[name][sel, k] = head[f"{name}{k}"]
+                elif name != "eligibility":  # a team's (b_rep, b_att)
+                    rows[f"interaction_{name}"][sel, ("rep", "att").index(term)] = head[f"{name}{k}"]
     good = np.ones(m, bool)
-    others = np.setdiff1d(np.arange(m), sel)
-    good[others] = _fill_protobuf(rows, datas, others.tolist())
-    return rows[good], int((~good).sum())
+    others = np.flatnonzero(todo)
+    if len(others):
+        datas = {int(i): data[starts[i] : ends[i]] for i in others}
+        good[others] = _fill_protobuf(rows, datas, others.tolist())
+    return (rows if good.all() else rows[good]), int((~good).sum())
 
 
 def message_to_dict(m) -> dict:

@@ -94,46 +94,52 @@ class LogData:
 
 
 # ------------------------------------------------------------------- one file
-def _scan_file(path: Path, fid: int) -> tuple[Scan, np.ndarray]:
-    """Every ``/episode`` scalar row of one file, plus its config, progress and state.
-    If the index led to damaged chunks, a streaming pass is tried too; the better one wins."""
-    scan, rows = _scan_pass(path, fid, True)
+def _scan_file(path: Path, fid: int) -> tuple[Scan, list[np.ndarray]]:
+    """Every ``/episode`` scalar row of one file (a part per chunk), plus its config, progress and
+    state. If the index led to damaged chunks, a streaming pass is tried too; the better one wins."""
+    scan, parts = _scan_pass(path, fid, True)
     if scan.indexed and scan.damaged_chunks:
-        scan2, rows2 = _scan_pass(path, fid, False)
-        if len(rows2) > len(rows):
-            return scan2, rows2
-    return scan, rows
+        scan2, parts2 = _scan_pass(path, fid, False)
+        if sum(map(len, parts2)) > sum(map(len, parts)):
+            return scan2, parts2
+    return scan, parts
 
 
-def _scan_pass(path: Path, fid: int, use_index: bool) -> tuple[Scan, np.ndarray]:
+def _scan_pass(path: Path, fid: int, use_index: bool) -> tuple[Scan, list[np.ndarray]]:
     scan = Scan(path)
     parts = []
     channels: dict[int, str] = {}
     try:
         with open(path, "rb") as fh:
-            for chunk in chunks(fh, scan, channels, use_index):
+            for chunk, index in chunks(fh, scan, channels, use_index):
                 try:
-                    msgs = messages(chunk, channels)
+                    msgs = messages(chunk, channels, index)
                 except Exception as err:  # noqa: BLE001 - a damaged chunk
                     scan.damaged(err)
                     if not scan.indexed:
                         break  # streaming: what follows a damaged chunk cannot be trusted
                     continue
-                datas = []
-                for topic, _t, data in msgs:
-                    if topic == TOPIC_EPISODE:
-                        datas.append(data)
-                    elif topic == TOPIC_CONFIG and scan.config is None:
-                        scan.config = _json(data)
-                    elif topic == TOPIC_PROGRESS and (p := _json(data)) is not None:
-                        scan.progress.append(p)
-                if datas:
-                    rows, bad = decode.rows_fast(datas, fid)
+                for data in msgs.datas(TOPIC_CONFIG)[:1] if scan.config is None else []:
+                    scan.config = _json(data)
+                scan.progress += [p for data in msgs.datas(TOPIC_PROGRESS) if (p := _json(data)) is not None]
+                starts, ends, _ = msgs.of(TOPIC_EPISODE)
+                if len(starts):
+                    rows, bad = decode.rows_in(msgs.data, starts, ends, fid)
                     scan.bad_messages += bad
                     parts.append(rows)
     except OSError as err:
         scan.error = why(err)
-    return scan, np.concatenate(parts) if parts else np.zeros(0, decode.SCALARS)
+    return scan, parts
+
+
+def _columns(parts: list[np.ndarray]) -> dict[str, np.ndarray]:
+    """The rows of every part as one contiguous array per field (no structured copy in between)."""
+    parts = parts or [np.zeros(0, decode.SCALARS)]
+    return {name: np.concatenate([p[name] for p in parts]) for name in decode.SCALARS.names}
+
+
+def _increasing(idx: np.ndarray) -> bool:
+    return bool((idx[1:] > idx[:-1]).all())
 
 
 def _json(data: bytes) -> dict | None:
@@ -155,12 +161,15 @@ def _find_in(path: Path, k: int, use_index: bool) -> bytes | None:
     channels: dict[int, str] = {}
     try:
         with open(path, "rb") as fh:
-            for chunk in chunks(fh, Scan(path), channels, use_index):
+            for chunk, index in chunks(fh, Scan(path), channels, use_index):
                 if TOPIC_EPISODE in channels.values() and not (chunk.message_start_time <= t <= chunk.message_end_time):
-                    continue  # (a streamed file declares its channels inside its first chunk)
+                    continue  # (an older file may declare its channels inside its first chunk)
                 try:
-                    for topic, tm, data in messages(chunk, channels):
-                        if topic == TOPIC_EPISODE and tm == t and decode.parse(data).index == k:
+                    msgs = messages(chunk, channels, index)
+                    starts, ends, times = msgs.of(TOPIC_EPISODE)
+                    for i in np.flatnonzero(times == t).tolist():
+                        data = msgs.data[starts[i] : ends[i]]
+                        if decode.parse(data).index == k:
                             return data
                 except Exception:  # noqa: BLE001 - damaged chunk: look in the next one
                     continue
@@ -200,24 +209,25 @@ def _spans(starts: np.ndarray, ends: np.ndarray) -> str:
     return ", ".join(parts[:5]) + (f", ... ({len(parts)} ranges)" if len(parts) > 5 else "")
 
 
-def _file_notes(f: Path, scan: Scan, rows: np.ndarray) -> list[str]:
-    """What was recovered from one file, if anything was amiss."""
+def _file_notes(f: Path, scan: Scan, index: np.ndarray) -> list[str]:
+    """What was recovered from one file (``index``: its episodes), if anything was amiss."""
     notes = []
-    span = f"episodes {_ranges(np.unique(rows['index']))}" if len(rows) else "no episodes"
+    read = len(index)
+    span = f"episodes {_ranges(index if _increasing(index) else np.unique(index))}" if read else "no episodes"
     if scan.indexed:
         if scan.damaged_chunks:
             notes.append(
                 f"{f.name}: {scan.damaged_chunks} damaged chunk(s) skipped [{scan.error}]; "
-                f"recovered {len(rows)} episodes ({span})"
+                f"recovered {read} episodes ({span})"
             )
-        elif scan.expected is not None and scan.expected != len(rows) + scan.bad_messages:
-            notes.append(f"{f.name}: its index lists {scan.expected} episodes but {len(rows)} were read")
+        elif scan.expected is not None and scan.expected != read + scan.bad_messages:
+            notes.append(f"{f.name}: its index lists {scan.expected} episodes but {read} were read")
     elif scan.complete and scan.error is None:
-        notes.append(f"{f.name}: its index is unusable; read from the start: recovered {len(rows)} episodes ({span})")
+        notes.append(f"{f.name}: its index is unusable; read from the start: recovered {read} episodes ({span})")
     else:
         what = "damaged at its end" if scan.complete else "incomplete (writer interrupted, or a damaged chunk)"
         notes.append(
-            f"{f.name}: {what}: recovered {len(rows)} episodes ({span}) "
+            f"{f.name}: {what}: recovered {read} episodes ({span}) "
             f"up to the last complete chunk [{scan.error or 'no footer'}]"
         )
     if scan.bad_messages:
@@ -258,15 +268,16 @@ def read_log(run_dir: str | Path, expect: int | None = None) -> LogData:
     if not files:
         raise PathplanError(f"{run_dir}: no log here (expected {FILE_GLOB} files written by `pathplan learn`)")
     notes: list[str] = []
-    parts, scans = [], []
+    parts: list[np.ndarray] = []
+    scans = []
     cfg: dict | None = None
     cfg_file: Path | None = None
     file_configs: list[dict | None] = []
     for fid, f in enumerate(files):
-        scan, rows = _scan_file(f, fid)
+        scan, file_parts = _scan_file(f, fid)
         scans.append(scan)
-        parts.append(rows)
-        notes += _file_notes(f, scan, rows)
+        parts += file_parts
+        notes += _file_notes(f, scan, np.concatenate([p["index"] for p in file_parts] or [np.zeros(0, np.int64)]))
         c = _config_of(scan)
         file_configs.append(c)
         if c is not None:
@@ -285,17 +296,19 @@ def read_log(run_dir: str | Path, expect: int | None = None) -> LogData:
     except PathplanError as err:
         raise PathplanError(f"{cfg_file}: the logged world or experiment is not valid: {err}") from None
 
-    rows = np.concatenate(parts)
-    if len(rows):
+    rows = _columns(parts)
+    del parts
+    n = len(rows["index"])
+    if n and not _increasing(rows["index"]):
         rev = rows["index"][::-1]
         _, first_rev = np.unique(rev, return_index=True)  # sorted by index; last copy wins
-        keep = len(rows) - 1 - first_rev
-        dup = len(rows) - len(keep)
+        keep = n - 1 - first_rev
+        dup = n - len(keep)
         if dup:
             notes.append(f"{dup} episodes were logged more than once (a resumed run); kept the later copy")
-        rows = rows[keep]
+        rows = {name: a[keep] for name, a in rows.items()}
     notes += _missing(rows["index"], scans, expect)
-    if not len(rows) and not any(s.error for s in scans):
+    if not len(rows["index"]) and not any(s.error for s in scans):
         notes.append("the log holds no episodes")
 
     wall, known = 0.0, False
@@ -311,10 +324,10 @@ def read_log(run_dir: str | Path, expect: int | None = None) -> LogData:
         world=world,
         experiment=experiment,
         config=cfg,
-        **{name: rows[name].copy() for name in _FIELDS},
+        **{name: rows[name] for name in _FIELDS},
         notes=notes,
         wall_duration=wall if known else None,
         progress=[p for s in scans for p in s.progress],
         file_configs=file_configs,
-        _file_of=rows["file"].copy(),
+        _file_of=rows["file"],
     )

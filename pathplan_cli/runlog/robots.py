@@ -39,15 +39,14 @@ def _fill(path, index: np.ndarray, out: dict, use_index: bool) -> Scan:
     scan, channels = Scan(path), {}
     try:
         with open(path, "rb") as fh:
-            for chunk in chunks(fh, scan, channels, use_index):
+            for chunk, mindex in chunks(fh, scan, channels, use_index):
                 try:
-                    msgs = messages(chunk, channels)
+                    msgs = messages(chunk, channels, mindex)
                 except Exception as err:  # noqa: BLE001 - a damaged chunk, as in read_log
                     scan.damaged(err)
                     continue
-                for topic, _t, data in msgs:
-                    if topic == TOPIC_EPISODE:
-                        _row(data, index, out)
+                for data in msgs.datas(TOPIC_EPISODE):
+                    _row(data, index, out)
     except OSError:
         pass  # read_log has reported what it could not read
     return scan
