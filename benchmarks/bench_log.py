@@ -1,4 +1,4 @@
-"""Cost of the MCAP run log per episode (target: <= 15 us/episode at 10^6 episodes, flat memory).
+"""Cost of the MCAP run log per episode (target: <= 8 us/episode at 10^6 episodes, flat memory).
 
 Feeds :class:`pathplan_cli.runlog.RunLog` with synthetic ``EpisodeBatch`` chunks of
 realistic size (17-20 steps of integer lattice moves in a 200 x 200 world,
@@ -9,7 +9,7 @@ realistic size (17-20 steps of integer lattice moves in a 200 x 200 world,
 * CPU us/episode of the process (writer thread + the caller's copies);
 * us/episode spent inside ``write`` by the caller (what the learning loop pays);
 * bytes/episode on disk, and resident memory along the way (flat = bounded);
-* optionally (``--read``) the cost of ``read_log`` per episode, with the bulk NumPy
+* optionally (``--read``) the cost of ``read_log`` (wall and CPU), with the bulk NumPy
   decode of the ``/episode`` scalars and with plain protobuf decoding of every message.
 
 Run: ``.venv/bin/python benchmarks/bench_log.py [--episodes 1000000] [--read]``.
@@ -112,16 +112,18 @@ def main() -> None:
     print(f"rss MiB: start {rss0:.0f}; " + ", ".join(f"{k:,}: {m:.0f}" for k, m in samples))
     print(f"load average after: {os.getloadavg()}")
     if args.read:
-        bulk = decode.rows_fast
-        for name, rows in (("bulk head decode", bulk), ("protobuf per message", decode.rows_protobuf)):
-            decode.rows_fast = rows  # what reader calls for each chunk's /episode messages
-            t = time.perf_counter()
+        bulk = decode.rows_in
+
+        def protobuf(data, starts, ends, fid):
+            return decode.rows_protobuf([data[a:b] for a, b in zip(starts.tolist(), ends.tolist())], fid)
+
+        for name, rows in (("bulk head decode", bulk), ("protobuf per message", protobuf)):
+            decode.rows_in = rows  # what the reader calls for each chunk's /episode messages
+            t, c = time.perf_counter(), time.process_time()
             data = read_log(run_dir)
-            dt = time.perf_counter() - t
-            print(
-                f"read_log, {name}: {dt / n * 1e6:.2f} us/episode ({dt:.1f} s, {len(data):,} episodes, notes {data.notes})"
-            )
-        decode.rows_fast = bulk
+            dt, dc = time.perf_counter() - t, time.process_time() - c
+            print(f"read_log, {name}: {dt:.2f} s wall, {dc:.2f} s CPU ({len(data):,} episodes, notes {data.notes})")
+        decode.rows_in = bulk
     if tmp:
         tmp.cleanup()
 

@@ -282,9 +282,9 @@ def _len_bytes(n: int) -> bytes:
     return _lengths(n)[n]
 
 
-def _bytes(a: np.ndarray) -> memoryview:
-    """The bytes of ``a`` (made contiguous), without another copy: slices of it go into joins."""
-    return memoryview(np.ascontiguousarray(a)).cast("B")
+def _bytes(a: np.ndarray) -> bytes:
+    """The bytes of ``a`` in C order (slicing bytes costs less than slicing a memoryview of them)."""
+    return np.ascontiguousarray(a).tobytes()
 
 
 def _coordinates(pos: np.ndarray, vel: np.ndarray, steps: int):
@@ -338,27 +338,27 @@ def encode_batch(batch: EpisodeBatch, terms=TERMS, names=None) -> list[bytes]:
     s0 = batch.robot_steps[:n, 0]
     top = int(s0.max(initial=0))
     px, py, vx, vy, wp, wv = _coordinates(batch.robot_positions[:n, 0], batch.robot_velocities[:n, 0], top)
-    team = [] if names is None else _robot_parts(batch, names)
-    s0_l = s0.tolist()
     L, join = _lengths(max(8 * (top + 1), int(cs_ends[-1]) if n else 0)), b"".join
-    out = []
-    c0 = 0
-    for i in range(n):
-        s = s0_l[i]
-        a, b = i * wp, i * wp + 8 * (s + 1)
-        lp = L[8 * (s + 1)]
-        parts = [hb[i * H : (i + 1) * H], _TAG_X, lp, px[a:b], _TAG_Y, lp, py[a:b]]
-        if s:
-            a, b = i * wv, i * wv + 8 * s
-            lv = L[8 * s]
-            parts += [_TAG_VX, lv, vx[a:b], _TAG_VY, lv, vy[a:b]]
-        c1 = cs_ends[i]
-        if c1 > c0:
-            parts += [_TAG_CS, L[c1 - c0], cs_data[c0:c1]]
-            c0 = c1
-        if team:
-            parts += team[i]
-        out.append(join(parts))
+    xw, vw = (8 * (s0 + 1)).tolist(), (8 * s0).tolist()
+    heads = [hb[a : a + H] for a in range(0, n * H, H)]  # every piece by a list comprehension: ~1 us a row
+    xs = [px[a : a + w] for a, w in zip(range(0, n * wp, wp), xw)]
+    ys = [py[a : a + w] for a, w in zip(range(0, n * wp, wp), xw)]
+    vxs = [vx[a : a + w] for a, w in zip(range(0, n * wv, wv), vw)]
+    vys = [vy[a : a + w] for a, w in zip(range(0, n * wv, wv), vw)]
+    lps, lvs = [L[w] for w in xw], [L[w] for w in vw]
+    tails = [b""] * n  # collision times, then a team's robots
+    for i in np.flatnonzero(ncol).tolist():
+        c0 = cs_ends[i - 1] if i else 0
+        tails[i] = join((_TAG_CS, L[cs_ends[i] - c0], cs_data[c0 : cs_ends[i]]))
+    if names is not None:
+        tails = [t + join(p) for t, p in zip(tails, _robot_parts(batch, names))]
+    TX, TY, TVX, TVY = _TAG_X, _TAG_Y, _TAG_VX, _TAG_VY
+    out = [
+        join((h, TX, lp, x, TY, lp, y, TVX, lv, u, TVY, lv, v, t))
+        for h, lp, x, y, lv, u, v, t in zip(heads, lps, xs, ys, lvs, vxs, vys, tails)
+    ]
+    for i in np.flatnonzero(s0 == 0).tolist():  # no step: no velocities at all
+        out[i] = join((heads[i], TX, lps[i], xs[i], TY, lps[i], ys[i], tails[i]))
     return out
 
 
