@@ -10,10 +10,11 @@ Two encoders of the same messages:
 * :func:`encode_reference` fills the generated message class field by field
   and calls ``SerializeToString`` (readable, slow: the definition);
 * :func:`encode_batch` writes the protobuf wire format directly from the
-  arrays of an :class:`~pathplan_cli.core.records.EpisodeBatch`: every scalar field
-  uses a fixed-width wire type (``fixed64``, ``fixed32``, ``double``), so the
-  scalar part of all rows is one NumPy structured array (:data:`HEAD`); only the
-  variable-length arrays are joined per row.
+  arrays of an :class:`~pathplan_cli.core.records.EpisodeBatch` of any number of
+  robots (a team's robots, collisions and interaction weights included): every
+  scalar field uses a fixed-width wire type (``fixed64``, ``fixed32``, ``double``),
+  so the scalar part of all rows is one NumPy structured array (:func:`head_dtype`,
+  a robot's scalars :data:`ROBOT_TAIL`); only the variable-length arrays are joined per row.
 
 Their bytes differ: ``encode_batch`` always writes the scalar fields, zeros
 included, where ``SerializeToString`` leaves proto3 zero values out. Both are
@@ -259,11 +260,7 @@ _TAG_MIN_DIST = _varint(_tag(20, 1))
 _R_TAG_X, _R_TAG_Y, _R_TAG_CS = (_varint(_tag(k, 2)) for k in (2, 3, 6))
 ROBOT_TAIL = np.dtype(
     [("t_arrived", "u1"), ("arrived", "u1"), ("t_arrival", "u1"), ("arrival_time", "<i4")]
-    + [
-        x
-        for k, name in enumerate(("min_clearance", "R", "R_time", "R_dist"))
-        for x in ((f"t_{name}", "u1"), (name, "<f8"))
-    ]
+    + [x for name in ("min_clearance", "R", "R_time", "R_dist") for x in ((f"t_{name}", "u1"), (name, "<f8"))]
 )
 """Fixed-width end of an ``Episode.Robot`` (fields 4, 5, 7-10), 43 bytes."""
 _ROBOT_TAIL_TAGS = {"t_arrived": _tag(4, 0), "t_arrival": _tag(5, 5), "t_min_clearance": _tag(7, 1),
