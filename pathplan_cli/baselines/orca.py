@@ -12,8 +12,7 @@ episode differ from another). ORCA's new velocity, cut to ``v_max``, moves the r
 clearance and rewards are those of the paper's planner (``docs/model.md``, sections 6, 7, 13).
 An arrived robot stops (speed limit 0) and stays, seen by the others.
 
-The record is the planner's :class:`~pathplan_cli.core.records.EpisodeBatch` (a
-:class:`TeamBatch` for a team); ORCA has no weights and no policy, so ``b_before`` and
+The record is the planner's :class:`~pathplan_cli.core.records.EpisodeBatch` (with its robot axis); ORCA has no weights and no policy, so ``b_before`` and
 ``b_after`` are NaN and ``eligibility`` is 0 (docs/multi-robot.md, "ORCA").
 """
 
