@@ -54,7 +54,6 @@ from pathplan_cli.fast.step import (
     lookup,
     min_lanes,
     sums,
-    survivor_terms,
     survivors,
     terms_slow,
     weights,
@@ -76,20 +75,12 @@ def episodes(m, st, uniforms, fixed, out, wk):
     sel, rp, lp = m.sel, m.rp, m.lp
     rb, cand, ar = m.robots, m.cand, m.arena
     dg, ec, dist, tb, tnx, tny = rb.dg, rb.ec, rb.dist, rb.tb, rb.nx, rb.ny
-    start, goal, v0, goal_radius, rho, dist_start, offs = (
-        rb.start,
-        rb.goal,
-        rb.v0,
-        rb.goal_radius,
-        rb.rho,
-        rb.dist_start,
-        rb.off,
-    )
+    start, goal, v0, goal_radius, rho, dist_start = rb.start, rb.goal, rb.v0, rb.goal_radius, rb.rho, rb.dist_start
     cvx, cvy, cix, ciy, nv = cand.vx, cand.vy, cand.ix, cand.iy, cand.nv
     col_vx, col_h, col_k0 = cand.col_vx, cand.col_h, cand.col_k0
     W, H, poly_x, poly_y, poly_off, circles = ar.W, ar.H, ar.poly_x, ar.poly_y, ar.poly_off, ar.circles
     S, D_clsn, inter, worst = ar.max_steps, ar.D_clsn, ar.inter, ar.worst
-    Eg, Es, Ec, Ev, ks, cg, cs, cc, d, w, blk, wbits, wscale, Erep, Eatt, cr, ca = wk
+    Eg, Es, Ec, Ev, ks, d, w, blk, wbits, wscale, Erep, Eatt = wk
     pos, vel, coll, r_pos, r_vel, r_coll = (
         out.positions,
         out.velocities,
@@ -189,7 +180,8 @@ def episodes(m, st, uniforms, fixed, out, wk):
                 fast = nv <= ix < nx - nv and nv <= iy < ny - nv
                 base = lo + (ix - nv) * ny + iy
                 if fast:
-                    energy_window(dg, ec, ny, base, dgr[i], pvx[i], pvy[i], b0, b1, b2, col_vx, col_h, col_k0, cvy, Ev)
+                    energy_window(dg, ec, ny, base, dgr[i], pvx[i], pvy[i], b0, b1, b2, col_vx, col_h, col_k0, cvy,
+                                  Eg, Es, Ec, Ev)  # fmt: skip
                 else:
                     terms_slow(dg, ec, lo, nx, ny, ix, iy, rx[i], ry[i], goal[i, 0], goal[i, 1], D_clsn, dgr[i], pvx[i],
                                pvy[i], b0, b1, b2, cix, ciy, cvx, cvy, Eg, Es, Ec, Ev)  # fmt: skip
@@ -208,21 +200,16 @@ def episodes(m, st, uniforms, fixed, out, wk):
                     stuck = stuck or chosen[i] < 0
                     continue
                 n = survivors(Ev, K, mn, dcut, ks, d)
-                survivor_terms(ks, n, fast, dg, ec, base, offs[i], dgr[i], pvx[i], pvy[i], cvx, cvy, Eg, Es, Ec,
-                               cg, cs, cc, d)  # fmt: skip
                 nb = (n + 3) // 4
-                if has_rep or has_att:
-                    for j in range(4 * nb):
-                        cr[j] = Erep[ks[j]] if j < n and has_rep else 0.0
-                        ca[j] = Eatt[ks[j]] if j < n and has_att else 0.0
                 weights(d, inv_T, 4 * nb, w, wbits, wscale)  # Eq. (7), unnormalised
-                total, sg, ss, sc = sums(w, cg, cs, cc, nb, blk)
+                total, sg, ss, sc = sums(w, ks, Eg, Es, Ec, nb, blk)
                 j = draw(w, blk, nb, n, uniforms[e, t * R + i] * total)
-                chosen[i] = ks[j]
+                kc = ks[j]  # the chosen candidate
+                chosen[i] = kc
                 # the eligibility of robot i's own policy, Eq. (14)-(15), per robot and per weight row
-                e0 = -(cg[j] - sg / total) / T
-                e1 = -(cs[j] - ss / total) / T
-                e2 = -(cc[j] - sc / total) / T
+                e0 = -(Eg[kc] - sg / total) / T
+                e1 = -(Es[kc] - ss / total) / T
+                e2 = -(Ec[kc] - sc / total) / T
                 el[i, 0] += e0
                 el[i, 1] += e1
                 el[i, 2] += e2
@@ -234,17 +221,17 @@ def episodes(m, st, uniforms, fixed, out, wk):
                     sr = 0.0
                     sa = 0.0
                     for jj in range(4 * nb):
-                        sr += w[jj] * cr[jj]
-                        sa += w[jj] * ca[jj]
+                        sr += w[jj] * Erep[ks[jj]]
+                        sa += w[jj] * Eatt[ks[jj]]
                     c = 3
                     if has_rep:
-                        er = -(cr[j] - sr / total) / T
+                        er = -(Erep[kc] - sr / total) / T
                         el[i, c] += er
                         if per_cell:
                             ce[q, c] += er
                         c += 1
                     if has_att:
-                        ea = -(ca[j] - sa / total) / T
+                        ea = -(Eatt[kc] - sa / total) / T
                         el[i, c] += ea
                         if per_cell:
                             ce[q, c] += ea

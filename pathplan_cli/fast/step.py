@@ -39,12 +39,14 @@ fig1 together move the sum of weights (>= 1) by < 3e-15 relative."""
 _LOG2E = 1.4426950408889634
 _LN2_HI = 6.93147180369123816490e-01  # fdlibm: low 21 bits zero, so n * _LN2_HI is exact
 _LN2_LO = 1.90821492927058770002e-10
+_EXP_BIAS = 6755399441055744.0 + 1023.0  # 1.5 * 2^52 + the exponent bias: n + this is exact for |n| < 2^50
 
 
 @njit(cache=True, nogil=True)
-def energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, col_h, col_k0, cvy, Ev):
+def energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, col_h, col_k0, cvy, Eg, Es, Ec, Ev):
     """Eq. (1)-(5) for all K candidates from table cells ``base + c*ny + j`` (column ``c`` of the
-    candidate window, ``j`` in ``[-h_c, h_c]``) into ``Ev`` (K,), in the order of ``objective.energy``."""
+    candidate window, ``j`` in ``[-h_c, h_c]``): the terms into ``Eg, Es, Ec``, ``E_v`` into ``Ev``
+    (K,), in the order of ``objective.energy``."""
     # Unsigned indices: numba then emits no negative-index wraparound, and the loop vectorises.
     for c in range(len(col_h)):
         dx = col_vx[c] - pvx
@@ -55,8 +57,13 @@ def energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, c
         for j in range(np.uint64(2 * h + 1)):
             g = dg_tab[cb + j] - dgr  # Eq. (3)
             dy = cvy[k0 + j] - pvy
-            # Eq. (1) of Eq. (2) sgn(G) G^2, Eq. (4) |v - v_prev|^2, Eq. (5) tabulated
-            Ev[k0 + j] = (abs(g) * g) * b0 + (dx2 + dy * dy) * b1 + ec_tab[cb + j] * b2
+            eg = abs(g) * g  # Eq. (2): sgn(G) G^2
+            es = dx2 + dy * dy  # Eq. (4): |v - v_prev|^2
+            eclsn = ec_tab[cb + j]  # Eq. (5), tabulated
+            Eg[k0 + j] = eg
+            Es[k0 + j] = es
+            Ec[k0 + j] = eclsn
+            Ev[k0 + j] = eg * b0 + es * b1 + eclsn * b2  # Eq. (1)
 
 
 @njit(cache=True, nogil=True)
@@ -111,47 +118,19 @@ def min_lanes(Ev):
 
 @njit(cache=True, nogil=True)
 def survivors(Ev, K, m, dcut, ks, d):
-    """Indices ``k`` (ascending) with ``d = Ev[k] - m <= dcut`` into ``ks``, their ``d`` into
-    ``d``; returns their number (branch-free: every slot is written, the count decides)."""
+    """Indices ``k`` (ascending) with ``d = Ev[k] - m <= dcut`` into ``ks``, their ``d`` into ``d``,
+    then 4 slots of padding (``k = 0``, ``d = inf``: weight 0); returns their number (branch-free:
+    every slot is written, the count decides)."""
     cnt = np.uint64(0)
     for k in range(np.uint64(K)):
         dk = Ev[k] - m
         ks[cnt] = k
         d[cnt] = dk
         cnt += np.uint64(dk <= dcut)
-    return np.int64(cnt)
-
-
-@njit(cache=True, nogil=True)
-def survivor_terms(ks, cnt, fast, dg_tab, ec_tab, base, off, dgr, pvx, pvy, cvx, cvy, Eg, Es, Ec,
-                    cg, cs, cc, d):  # fmt: skip
-    """Terms (cg, cs, cc) of the survivors, compacted; ``d`` padded with +inf.
-
-    ``fast``: recompute the terms from the table window (the same arithmetic as
-    :func:`energy_window`, so the same values); otherwise copy them from Eg, Es, Ec.
-    """
-    if fast:
-        ub = np.uint64(base)
-        for j in range(np.uint64(cnt)):
-            k = ks[j]
-            p = ub + off[k]
-            g = dg_tab[p] - dgr
-            dx = cvx[k] - pvx
-            dy = cvy[k] - pvy
-            cg[j] = abs(g) * g
-            cs[j] = dx * dx + dy * dy
-            cc[j] = ec_tab[p]
-    else:
-        for j in range(np.uint64(cnt)):
-            k = ks[j]
-            cg[j] = Eg[k]
-            cs[j] = Es[k]
-            cc[j] = Ec[k]
-    for j in range(cnt, cnt + 4):  # pad to a whole block of 4 for sums
-        cg[j] = 0.0
-        cs[j] = 0.0
-        cc[j] = 0.0
+    for j in range(cnt, cnt + np.uint64(4)):
+        ks[j] = 0
         d[j] = np.inf
+    return np.int64(cnt)
 
 
 @njit(cache=True, nogil=True)
@@ -162,7 +141,8 @@ def weights(d, inv_T, n, w, wbits, wscale):
 
     A branch-free exp that vectorises: ``exp(x) = 2^n exp(r)``, ``|r| <= ln2/2``,
     degree-13 Taylor polynomial (truncation < 5e-18; ~2 ulp in all); ``2^n`` is built from its
-    bits in ``wbits`` (int64) and read back through ``wscale`` (its float64 view).
+    bits: ``n + 1.5 * 2^52 + 1023`` in ``wscale`` (float64) holds ``n + 1023`` in its low bits, which
+    ``wbits`` (its int64 view) shifts into the exponent (AVX2 has no packed float64 -> int64).
     """
     for k in range(np.uint64(n)):
         yk = d[k] * inv_T
@@ -177,17 +157,20 @@ def weights(d, inv_T, n, w, wbits, wscale):
         q2 = (1.0 / 40320.0 + r * (1.0 / 362880.0)) + (1.0 / 3628800.0 + r * (1.0 / 39916800.0)) * r2
         q3 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0)
         p = (q0 + q1 * r4) + (q2 + q3 * r4) * (r4 * r4)
-        wbits[k] = (np.int64(nf) + 1023) << 52
+        wscale[k] = nf + _EXP_BIAS  # bits: those of 1.5 * 2^52, plus n + 1023 in the low bits
         w[k] = p if yk <= 2.0 * EXP_CUT else 0.0
+    for k in range(np.uint64(n)):
+        wbits[k] <<= 52  # (n + 1023) << 52, the high bits shifted out: 2^n
     for k in range(np.uint64(n)):
         w[k] *= wscale[k]
 
 
 @njit(cache=True, nogil=True)
-def sums(w, cg, cs, cc, nb, blk):
-    """4-lane sums over ``4 * nb`` compacted survivors (padding has w = 0, terms 0).
+def sums(w, ks, Eg, Es, Ec, nb, blk):
+    """4-lane sums over ``4 * nb`` survivors ``ks`` (padding has w = 0), the terms read from the K
+    candidates' ``Eg, Es, Ec``.
 
-    Fills ``blk[:nb]`` with the sums of blocks of 4; returns
+    Fills ``blk[:nb]`` with the sums of blocks of 4 weights; returns
     ``(sum w, sum w Eg, sum w Es, sum w Ec)``.
     """
     a0 = a1 = a2 = a3 = 0.0
@@ -197,22 +180,23 @@ def sums(w, cg, cs, cc, nb, blk):
     for i in range(np.uint64(nb)):
         o = np.uint64(4) * i
         w0, w1, w2, w3 = w[o], w[o + 1], w[o + 2], w[o + 3]
+        k0, k1, k2, k3 = ks[o], ks[o + 1], ks[o + 2], ks[o + 3]
         a0 += w0
         a1 += w1
         a2 += w2
         a3 += w3
-        g0 += w0 * cg[o]
-        g1 += w1 * cg[o + 1]
-        g2 += w2 * cg[o + 2]
-        g3 += w3 * cg[o + 3]
-        s0 += w0 * cs[o]
-        s1 += w1 * cs[o + 1]
-        s2 += w2 * cs[o + 2]
-        s3 += w3 * cs[o + 3]
-        c0 += w0 * cc[o]
-        c1 += w1 * cc[o + 1]
-        c2 += w2 * cc[o + 2]
-        c3 += w3 * cc[o + 3]
+        g0 += w0 * Eg[k0]
+        g1 += w1 * Eg[k1]
+        g2 += w2 * Eg[k2]
+        g3 += w3 * Eg[k3]
+        s0 += w0 * Es[k0]
+        s1 += w1 * Es[k1]
+        s2 += w2 * Es[k2]
+        s3 += w3 * Es[k3]
+        c0 += w0 * Ec[k0]
+        c1 += w1 * Ec[k1]
+        c2 += w2 * Ec[k2]
+        c3 += w3 * Ec[k3]
         blk[i] = (w0 + w1) + (w2 + w3)
     return (a0 + a1) + (a2 + a3), (g0 + g1) + (g2 + g3), (s0 + s1) + (s2 + s3), (c0 + c1) + (c2 + c3)
 

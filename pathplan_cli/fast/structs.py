@@ -31,7 +31,6 @@ class Robots(NamedTuple):
     ny: np.ndarray
     sx: np.ndarray  # the start's lattice point
     sy: np.ndarray
-    off: np.ndarray  # (R, K) uint64: candidate offsets from the window's corner in robot i's table
     start: np.ndarray  # (R, 2)
     goal: np.ndarray  # (R, 2)
     v0: np.ndarray  # (R, 2)
@@ -47,7 +46,6 @@ class Candidates(NamedTuple):
     vy: np.ndarray
     ix: np.ndarray  # (K,) in lattice steps
     iy: np.ndarray
-    off: np.ndarray  # (K,) table offset from the window's corner cell (ix - nv, iy)
     col_vx: np.ndarray  # columns of the window: vx, half-height, first k
     col_h: np.ndarray
     col_k0: np.ndarray
@@ -133,23 +131,18 @@ alone the per-robot arrays are views of the episode's)."""
 class Work(NamedTuple):
     """Per-step scratch of K padded to ``KP`` (a multiple of LANES, plus a block of 4)."""
 
-    Eg: np.ndarray  # terms of all K (off-table windows only)
+    Eg: np.ndarray  # terms of all K
     Es: np.ndarray
     Ec: np.ndarray
     Ev: np.ndarray  # (KP - 4,) E_v, padded with +inf
     ks: np.ndarray  # survivors' indices
-    cg: np.ndarray  # survivors' terms, compacted
-    cs: np.ndarray
-    cc: np.ndarray
     d: np.ndarray  # survivors' E_v - min E_v
     w: np.ndarray  # survivors' weights
     blk: np.ndarray  # (KP // 4,) sums of blocks of 4 weights
     wbits: np.ndarray  # 2^n of the exp, as int64 bits ...
     wscale: np.ndarray  # ... and as float64 (a view of wbits)
-    Erep: np.ndarray  # interaction columns of all K ...
+    Erep: np.ndarray  # interaction columns of all K
     Eatt: np.ndarray
-    cr: np.ndarray  # ... and of the survivors, compacted
-    ca: np.ndarray
 
     @classmethod
     def empty(cls, K: int) -> Work:
@@ -161,9 +154,6 @@ class Work(NamedTuple):
             Ec=np.zeros(kp),
             Ev=np.full(kp - 4, np.inf),
             ks=np.zeros(kp, np.uint64),
-            cg=np.zeros(kp),
-            cs=np.zeros(kp),
-            cc=np.zeros(kp),
             d=np.zeros(kp),
             w=np.zeros(kp),
             blk=np.zeros(kp // 4),
@@ -171,6 +161,4 @@ class Work(NamedTuple):
             wscale=wbits.view(np.float64),
             Erep=np.zeros(kp),
             Eatt=np.zeros(kp),
-            cr=np.zeros(kp),
-            ca=np.zeros(kp),
         )
