@@ -39,32 +39,44 @@ CUT = step.EXP_CUT
 
 
 @njit(cache=True, nogil=True)
-def floor(dg, ec, base, dgr, pvx, pvy, off, cvx, cvy, b, inv_T, u, E, w):
-    """The minimal step for every state ``s``: E_v of all K, the weights within the cut, one draw."""
-    picks = 0
+def floor(dg, ec, ny, base, dgr, pvx, pvy, b, col_vx, col_h, col_k0, cvy, inv_T, u, d_off, d_all, Ev, w, wbits):
+    """The least work of a step, for every state ``s``: E_v of all K candidates from the tables (one
+    pass, column by column of the window, nothing else stored) and their minimum (8 lanes); the
+    weights of the candidates that matter (``d_all[d_off[s]:d_off[s+1]]``, their ``E_v - min``,
+    found beforehand: no selection) by the loop's vectorised exp; their total (4 lanes) and one draw (a walk to the target)."""
+    picks = 0.0
     for s in range(len(base)):
-        m = np.inf
-        for k in range(len(off)):
-            p = base[s] + off[k]
-            g = dg[p] - dgr[s]
-            dx = cvx[k] - pvx[s]
-            dy = cvy[k] - pvy[s]
-            E[k] = (abs(g) * g) * b[0] + (dx * dx + dy * dy) * b[1] + ec[p] * b[2]
-            m = min(m, E[k])
-        total = 0.0
-        for k in range(len(off)):
-            x = (E[k] - m) * inv_T
-            w[k] = np.exp(-x) if x <= CUT else 0.0
-            total += w[k]
+        for c in range(len(col_h)):
+            dx = col_vx[c] - pvx[s]
+            dx2 = dx * dx
+            h = col_h[c]
+            k0 = np.uint64(col_k0[c])
+            cb = np.uint64(base[s] + c * ny - h)
+            for j in range(np.uint64(2 * h + 1)):
+                g = dg[cb + j] - dgr[s]
+                dy = cvy[k0 + j] - pvy[s]
+                Ev[k0 + j] = (abs(g) * g) * b[0] + (dx2 + dy * dy) * b[1] + ec[cb + j] * b[2]
+        m = step.min_lanes(Ev)
+        lo, n = d_off[s], d_off[s + 1] - d_off[s]
+        step.weights(d_all[lo:], inv_T, n, w, wbits, wbits.view(np.float64))
+        t0 = t1 = t2 = t3 = 0.0
+        for k in range(0, n - 3, 4):  # 4 lanes (w is padded with zeros)
+            t0 += w[k]
+            t1 += w[k + 1]
+            t2 += w[k + 2]
+            t3 += w[k + 3]
+        for k in range(n - n % 4, n):
+            t0 += w[k]
+        total = (t0 + t1) + (t2 + t3)
         target = u[s] * total
         c = 0.0
-        j = len(off) - 1
-        for k in range(len(off)):
+        j = n - 1
+        for k in range(n):
             c += w[k]
             if c > target:
                 j = k
                 break
-        picks += j
+        picks += j + m
     return picks
 
 
@@ -154,11 +166,25 @@ def main() -> None:
     b = np.asarray(b0, float).ravel()[:3].copy()
     wk = Work.empty(K)
     ny = int(rb.ny[0])
-    off = (cand.ix + cand.nv) * ny + cand.iy  # each candidate's cell from the window's corner
-    E, w = np.zeros(K), np.zeros(K)
+    Ev, w = np.full(len(wk.Ev), np.inf), np.zeros(K + 4)
+
+    sub = slice(None, None, 4)  # every 4th state: the survivors' d of all of them take memory
+    fs = {k: v[sub] for k, v in s.items()}
+    d_list = []
+    for q in range(len(fs["base"])):
+        _pieces(rb.dg, rb.ec, ny, fs["base"][q : q + 1], fs["dgr"][q : q + 1], fs["pvx"][q : q + 1],
+                fs["pvy"][q : q + 1], b, cand.col_vx, cand.col_h, cand.col_k0, cand.vy, inv_T, fs["u"], wk, 3)  # fmt: skip
+        Ev = wk.Ev[:K]
+        dq = Ev - Ev.min()
+        d_list.append(dq[dq <= CUT / inv_T])
+    d_off = np.concatenate([[0], np.cumsum([len(x) for x in d_list])]).astype(np.int64)
+    d_all = np.concatenate(d_list + [np.zeros(4)])
+    wbits = np.zeros(K + 4, np.int64)
+    n_floor = len(fs["base"])
 
     def run_floor():
-        floor(rb.dg, rb.ec, s["base"], s["dgr"], s["pvx"], s["pvy"], off, cand.vx, cand.vy, b, inv_T, s["u"], E, w)
+        floor(rb.dg, rb.ec, ny, fs["base"], fs["dgr"], fs["pvx"], fs["pvy"], b, cand.col_vx, cand.col_h, cand.col_k0,
+              cand.vy, inv_T, fs["u"], d_off, d_all, Ev, w, wbits)  # fmt: skip
 
     def run_phase(ph):
         return lambda: _pieces(rb.dg, rb.ec, ny, s["base"], s["dgr"], s["pvx"], s["pvy"], b, cand.col_vx, cand.col_h,
@@ -177,7 +203,7 @@ def main() -> None:
     cum = [_least(run_phase(ph), a.repeats) * per for ph in range(1, 1 + len(PHASES))]
     loop_steps = int(out.steps[: out.n].sum())
     loop = _least(run_loop, a.repeats) * 1e9 / (loop_steps * K)
-    fl = _least(run_floor, a.repeats) * per
+    fl = _least(run_floor, a.repeats) * 1e9 / (n_floor * K)
     parts = {name: c - (cum[i - 1] if i else 0.0) for i, (name, c) in enumerate(zip(PHASES, cum, strict=True))}
     parts["rest of the loop (segment test, eligibility, update, record)"] = loop - cum[-1]
     res = {"K": K, "states": n, "loop_ns": loop, "floor_ns": fl, "phases_ns": parts, "load": os.getloadavg()[0]}

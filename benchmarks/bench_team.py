@@ -6,9 +6,9 @@ far side (antipodal, turned by half the robots' spacing so that no goal lies on 
 start), candidates with v_max = 15 (K = 709, as fig1's), max_steps 60. R >= 2 run
 ``experiments/team.yaml`` (with the repulsion term); R = 1 runs it without
 interaction terms, so that it does the one-robot kernel's work, and is compared
-as a one-robot world. With ``--base`` (a tree from before the package was renamed,
-e.g. ``mkdir /tmp/old && git archive cf4c567 | tar -x -C /tmp/old``), every case runs
-in that tree's package ``pathplan`` too, alternating with this tree's, side by side.
+as a one-robot world. With ``--base DIR`` (another tree, e.g. ``mkdir /tmp/base &&
+git archive 5c5d35a | tar -x -C /tmp/base``), every case runs in that tree's ``pathplan_cli``
+too (first on ``PYTHONPATH``), alternating with this tree's, side by side.
 
 One process (``--once``) builds the runner, warms it up (compile or cache load
 excluded), times ``--repeats`` chunks of ``--episodes`` learning episodes from the
@@ -62,30 +62,26 @@ def classic_doc() -> dict:
     return {**d, **r, "name": "bench_circle_classic"}
 
 
-def once(package: str, mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
-    """One process: ``package`` is ``pathplan_cli`` (this tree) or ``pathplan`` (a tree from before the
-    rename, found on ``--base``: its one-robot and team kernels)."""
-    import importlib
-
+def once(tree: str, mode: str, R: int, episodes: int, repeats: int, tmp: Path) -> dict:
+    """One process, timing the ``pathplan_cli`` first on the path (``tree`` is its label)."""
     import numpy as np
 
-    cfg = importlib.import_module(f"{package}.config")
-    fast = importlib.import_module(f"{package}.fast")
-    LearnerState = importlib.import_module(f"{package}.learn.reinforce").LearnerState
+    from pathplan_cli import config as cfg
+    from pathplan_cli import fast
+    from pathplan_cli.core.objective import Scene
+    from pathplan_cli.core.team import TeamScene
+    from pathplan_cli.learn.reinforce import LearnerState
+
     data = yaml.safe_load((ROOT / "experiments" / "team.yaml").read_text())
-    if mode != "team" or R == 1:  # one robot: no interaction terms (the one-robot kernel's work),
-        data["objective"].pop("interaction", None)  # and a file the base package can read
+    if mode != "team" or R == 1:  # one robot: no interaction terms (the one-robot kernel's work)
+        data["objective"].pop("interaction", None)
         data["reward"].pop("team", None)
     exp = cfg.parse(cfg.Experiment, data, "experiments/team.yaml")
     path = tmp / f"{mode}_{R}.yaml"
     path.write_text(yaml.safe_dump(classic_doc() if mode == "classic" else world_doc(R)))
     world = cfg.load_world(path)
-    if mode == "classic":
-        scene = importlib.import_module(f"{package}.core.objective").Scene.build(world, exp)
-        runner = fast.make_runner(scene)
-    else:
-        scene = importlib.import_module(f"{package}.core.team").TeamScene.build(world, exp)
-        runner = getattr(fast, "TeamRunner", fast.make_runner)(scene)
+    scene = Scene.build(world, exp) if mode == "classic" else TeamScene.build(world, exp)
+    runner = fast.make_runner(scene)
     K = len(scene.candidates)
     buf = scene.new_batch(episodes)
     u = np.random.default_rng(0).random((episodes, scene.draws))
@@ -100,32 +96,31 @@ def once(package: str, mode: str, R: int, episodes: int, repeats: int, tmp: Path
         if best is None or cpu < best[0]:
             best = (cpu, steps)
     cpu, steps = best
-    return {"package": package, "mode": mode, "R": R, "K": K, "episodes_per_s": episodes / cpu,
+    return {"package": tree, "mode": mode, "R": R, "K": K, "episodes_per_s": episodes / cpu,
             "ns_per_robot_candidate_step": cpu / (steps * K) * 1e9, "robot_steps_per_episode": steps / episodes}  # fmt: skip
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--once", nargs=3, metavar=("PACKAGE", "MODE", "R"), help="one measurement")
+    ap.add_argument("--once", nargs=3, metavar=("TREE", "MODE", "R"), help="one measurement")
     ap.add_argument("--episodes", type=int, default=2000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--processes", type=int, default=5)
-    ap.add_argument("--base", type=Path, help="a tree from before the rename, to time its kernels beside this one's")
+    ap.add_argument("--base", type=Path, help="another tree, to time its pathplan_cli beside this one's")
     a = ap.parse_args()
     if a.once:
         with tempfile.TemporaryDirectory() as tmp:
             print(json.dumps(once(a.once[0], a.once[1], int(a.once[2]), a.episodes, a.repeats, Path(tmp))))
         return
-    packages = ["pathplan"] if a.base is not None else []
-    packages.append("pathplan_cli")
+    trees = {"base": str(a.base)} if a.base is not None else {}
+    trees["this tree"] = str(ROOT)
     runs: dict[str, list[dict]] = {}
     plan = [("classic", 1), ("team", 2), ("team", 4), ("team", 8)]
     for _ in range(a.processes):
         for mode, R in plan:
-            for package in packages:  # side by side: old, then new, for every case
+            for package, path in trees.items():  # side by side: base, then this tree, for every case
                 env = dict(os.environ)
-                if package == "pathplan":
-                    env["PYTHONPATH"] = str(a.base)
+                env["PYTHONPATH"] = os.pathsep.join(filter(None, [path, env.get("PYTHONPATH")]))
                 cmd = [sys.executable, __file__, "--once", package, mode, str(R), "--episodes",
                        str(a.episodes // (R if R > 2 else 1)), "--repeats", str(a.repeats)]  # fmt: skip
                 res = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
@@ -133,7 +128,7 @@ def main() -> None:
                 runs.setdefault(f"{package} {mode} R={R}", []).append(r)
                 print(f"  {package} {mode} R={R}: {r['ns_per_robot_candidate_step']:.2f} ns", flush=True)
     print(f"\n{a.processes} alternating processes each, load average {os.getloadavg()[0]:.2f} at the end")
-    print("| package | loop | robots R | episodes per CPU s | ns per robot-candidate-step | robot steps per episode |")
+    print("| tree | loop | robots R | episodes per CPU s | ns per robot-candidate-step | robot steps per episode |")
     print("| --- | --- | --- | --- | --- | --- |")
     for rs in runs.values():
         ns = [r["ns_per_robot_candidate_step"] for r in rs]

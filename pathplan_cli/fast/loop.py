@@ -76,7 +76,7 @@ def episodes(m, st, uniforms, fixed, out, wk):
     rb, cand, ar = m.robots, m.cand, m.arena
     dg, ec, dist, tb, tnx, tny = rb.dg, rb.ec, rb.dist, rb.tb, rb.nx, rb.ny
     start, goal, v0, goal_radius, rho, dist_start = rb.start, rb.goal, rb.v0, rb.goal_radius, rb.rho, rb.dist_start
-    cvx, cvy, cix, ciy, nv = cand.vx, cand.vy, cand.ix, cand.iy, cand.nv
+    cvx, cvy, cix, ciy, nv, v_max = cand.vx, cand.vy, cand.ix, cand.iy, cand.nv, cand.v_max
     col_vx, col_h, col_k0 = cand.col_vx, cand.col_h, cand.col_k0
     W, H, poly_x, poly_y, poly_off, circles = ar.W, ar.H, ar.poly_x, ar.poly_y, ar.poly_off, ar.circles
     S, D_clsn, inter, worst = ar.max_steps, ar.D_clsn, ar.inter, ar.worst
@@ -96,12 +96,13 @@ def episodes(m, st, uniforms, fixed, out, wk):
     per_cell = sel.nx * sel.ny > 1  # a step field: each weight row's eligibility summed per cell
     # the robots' state (allocated here, not passed in: the compiler then knows no output aliases it):
     # position r, its position p at the step's start, previous velocity, lattice point, goal distance,
-    # clearance to obstacles and to other robots, arrival, moving this step, choice, steps taken,
+    # clearance to obstacles and to other robots, arrival, moving this step, choice, steps taken, the robots
+    # within reach of robot i (near),
     # eligibility per robot (el) and per weight row of a step field (ce), their sum (tot), rewards (Rs)
     rx, ry, px, py, pvx, pvy = np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R)
     lx, ly, dgr, clear, rclear = np.zeros(R, np.int64), np.zeros(R, np.int64), np.zeros(R), np.zeros(R), np.zeros(R)
     arrived, active = np.zeros(R, np.bool_), np.zeros(R, np.bool_)
-    chosen, steps = np.zeros(R, np.int64), np.zeros(R, np.int64)
+    chosen, steps, near = np.zeros(R, np.int64), np.zeros(R, np.int64), np.zeros(R, np.int64)
     el, ce, tot, Rs = (
         np.zeros((R, nt)),
         np.zeros((st.b.shape[0] if per_cell else 1, nt)),
@@ -188,7 +189,7 @@ def episodes(m, st, uniforms, fixed, out, wk):
                 if has_rep or has_att:
                     brep = b[q, 3] if has_rep else 0.0
                     batt = b[q, nt - 1] if has_att else 0.0
-                    interaction(i, rx[i], ry[i], px, py, rho, inter, cvx, cvy, Erep, Eatt)
+                    interaction(i, rx[i], ry[i], px, py, rho, inter, v_max, cvx, cvy, near, Erep, Eatt)
                     for k in range(K):
                         if has_rep:
                             Ev[k] = Ev[k] + Erep[k] * brep

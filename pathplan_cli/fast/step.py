@@ -238,20 +238,34 @@ def first_min(Ev, K, m):
 
 
 @njit(cache=True, nogil=True)
-def interaction(i, rx, ry, px, py, rho, inter, cvx, cvy, Erep, Eatt):
+def interaction(i, rx, ry, px, py, rho, inter, v_max, cvx, cvy, near, Erep, Eatt):
     """Repulsion and attraction (:mod:`pathplan_cli.core.interaction`) of robot ``i``'s K candidates
-    against the others at ``(px, py)`` (their positions at t), into ``Erep``, ``Eatt``."""
+    against the others at ``(px, py)`` (their positions at t), into ``Erep``, ``Eatt``; ``near`` is
+    scratch of R robot indices.
+
+    Without the attraction, only the robots that a candidate can bring within ``L_rr`` of a gap are
+    visited: a robot farther than ``v_max + L_rr + rho_i + rho_j`` from ``(rx, ry)`` is beyond reach of
+    every candidate (triangle inequality, with a margin of 1e-6), and there the repulsion is
+    ``-L_rr^2`` whatever the others are (as the reference's ``min(gap, L_rr)``): one pass over R,
+    then K times the near ones only, not K times R."""
     R = len(px)
     has_att = inter[3] > 0
     L_rr, D_rr, d_0 = inter[1], inter[2], inter[4]
+    n_near = 0
+    for j in range(R):
+        if j == i:
+            continue
+        reach = L_rr + (rho[i] + rho[j])
+        if has_att or math.hypot(rx - px[j], ry - py[j]) - v_max <= reach * (1.0 + 1e-6) + 1e-6:
+            near[n_near] = j
+            n_near += 1
     for k in range(len(cvx)):
         nx_ = rx + cvx[k]
         ny_ = ry + cvy[k]
         g = np.inf
         a = 0.0
-        for j in range(R):
-            if j == i:
-                continue
+        for q in range(n_near):
+            j = near[q]
             dx = nx_ - px[j]
             dy = ny_ - py[j]
             reach = L_rr + (rho[i] + rho[j])
@@ -262,10 +276,5 @@ def interaction(i, rx, ry, px, py, rho, inter, cvx, cvy, Erep, Eatt):
                 g = min(g, d - (rho[i] + rho[j]))
                 x = max(d - d_0, 0.0)
                 a += x * x
-            else:
-                g = min(g, reach + 1.0)
-        if g == np.inf:
-            Erep[k] = -L_rr * L_rr
-        else:
-            Erep[k] = D_rr if g <= 0.0 else -(min(g, L_rr) * min(g, L_rr))
+        Erep[k] = D_rr if g <= 0.0 else -(min(g, L_rr) * min(g, L_rr))
         Eatt[k] = a

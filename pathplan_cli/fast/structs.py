@@ -50,6 +50,7 @@ class Candidates(NamedTuple):
     col_h: np.ndarray
     col_k0: np.ndarray
     nv: int  # half-width of the window, in lattice steps
+    v_max: float  # the largest |v| (world units per step)
 
 
 class Arena(NamedTuple):

@@ -162,6 +162,7 @@ class ChunkRunner:
             col_h=t0["col_h"],
             col_k0=t0["col_k0"],
             nv=self.nv,
+            v_max=float(np.hypot(cand[:, 0], cand[:, 1]).max()),
         )
         rs = team.robots
         self.robots = Robots(
