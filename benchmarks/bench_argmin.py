@@ -33,7 +33,7 @@ def main() -> None:
     a = ap.parse_args()
     exp = config.load_experiment(a.experiment)
     scene = Scene.build(config.load_world(a.world), exp)
-    rn = fast.make_runner(scene, exp)
+    rn = fast.make_runner(scene)
     W = np.random.default_rng(0).uniform([0.8, 0.05, 1.0], [1.7, 0.8, 3.0], size=(a.paths, 3))
     W[0] = 1.0
     rn.deterministic(exp, W[:2])  # compile or load the cache

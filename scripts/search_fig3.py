@@ -67,7 +67,7 @@ def guided_room(rng: np.random.Generator, exp) -> dict:
         p = sample_room(rng)
         p["boxes"], p["discs"], p["slen"] = [], [], 0.0
         scene = Scene.build(parse(World, family(p), "candidate"), exp)
-        b = fast.make_runner(scene, exp).deterministic(exp, B0)
+        b = fast.make_runner(scene).deterministic(exp, B0)
         a = b.arrival_time(0)
         if a is None or not 19 <= a <= 22:
             continue
@@ -102,7 +102,7 @@ def screen_one(p: dict, exp, n: int = 1000, seed: int = 12345) -> dict:
     """Stage 1 for one parameter dict: criterion 1, criterion 2, the predictors."""
     world = parse(World, family(p), "candidate")
     scene = Scene.build(world, exp)
-    rn = fast.make_runner(scene, exp)
+    rn = fast.make_runner(scene)
     dets = rn.deterministic(exp, np.vstack([B0, PROBE]))
     d0 = det_row(dets, 0)
     c1 = fd.crit1(d0["arrival"], d0["collisions"])
@@ -147,7 +147,7 @@ def learning_run(p: dict, exp, episodes: int, seed: int, window: int = 10_000) -
     world = parse(World, family(p), "candidate")
     e = exp.model_copy(update={"learning": exp.learning.model_copy(update={"seed": seed, "episodes": episodes})})
     scene = Scene.build(world, e)
-    rn = fast.make_runner(scene, e)
+    rn = fast.make_runner(scene)
     cols = {k: [] for k in ("R", "R_time", "R_dist", "b_after")}
 
     def sink(batch, _state):

@@ -67,7 +67,7 @@ def dets(runner, exp: Experiment, weights) -> list[dict]:
 
 def det(scene: Scene, exp: Experiment, weights) -> dict:
     """The deterministic path's outcome at one weight vector."""
-    return dets(kernels.make_runner(scene, exp), exp, weights)[0]
+    return dets(kernels.make_runner(scene), exp, weights)[0]
 
 
 def c4(det0: dict, det1: dict) -> dict:
@@ -94,7 +94,7 @@ def quick(world: World, exp, n: int = 2000, seed: int = 12345) -> dict:
     expected update per episode at b0 (mean R * sum_t e_k, over the same n)."""
     scene = Scene.build(world, exp)
     b0 = exp.objective.weights
-    rn = kernels.make_runner(scene, exp)
+    rn = kernels.make_runner(scene)
     det0, *probes = dets(rn, exp, [b0, *LEARNED_PROBE])
     o = evaluate.episodes_at(scene, exp, b0, n, seed, rn)
     c1, c2 = sc.crit1(det0["arrival"], det0["collisions"]), sc.crit2(o["R"].mean())
@@ -136,13 +136,11 @@ def learn_one(args: tuple) -> dict:
         chunks.append((batch.R[:k].copy(), batch.R_time[:k].copy(), batch.R_dist[:k].copy(), batch.b_after[:k].copy()))
 
     st = learn.LearnerState.start(exp)
-    rn = kernels.make_runner(scene, exp) if runner == "kernels" else learn.reference_chunk
+    rn = kernels.make_runner(scene) if runner == "kernels" else learn.reference_chunk
     learn.run(scene, exp, st, episodes, runner=rn, chunk=1000, on_chunk=sink)
     R, Rt, Rd, B = (np.concatenate([c[i] for c in chunks]) for i in range(4))
     secs = time.time() - t0
-    det0, det1 = dets(
-        rn if runner == "kernels" else kernels.make_runner(scene, exp), exp, [exp.objective.weights, B[-1]]
-    )
+    det0, det1 = dets(rn if runner == "kernels" else kernels.make_runner(scene), exp, [exp.objective.weights, B[-1]])
     win = sc.windows(R, Rt, Rd)
     b3 = sc.b3_course(exp.objective.weights[2], B)
     blk = sc.TARGETS.window if episodes >= 10 * sc.TARGETS.window else max(1, episodes // 10)

@@ -61,7 +61,7 @@ def _assert_same_path(batch, i, ref):
 @pytest.mark.parametrize("name", BUNDLED + SUITE + ["small", "half", "thin"])
 def test_compiled_argmin_path_is_the_reference_path(name):
     scene = Scene.build(_world(name), EXP)
-    batch = make_runner(scene, EXP).deterministic(EXP, WEIGHTS)
+    batch = make_runner(scene).deterministic(EXP, WEIGHTS)
     assert batch.n == len(WEIGHTS)
     assert np.array_equal(batch.b_before[: batch.n], WEIGHTS)
     assert np.isnan(batch.eligibility[: batch.n]).all()  # not computed, and not a misleading 0
@@ -72,14 +72,14 @@ def test_compiled_argmin_path_is_the_reference_path(name):
 def test_fig1_at_b0_is_the_papers_fig5_path():
     # an independent fact about the bundled world (docs/world-search.md): a corner cut at t = 15, arrival at 21
     scene = Scene.build(_world("fig1"), EXP)
-    batch = make_runner(scene, EXP).deterministic(EXP, [1.0, 1.0, 1.0])
+    batch = make_runner(scene).deterministic(EXP, [1.0, 1.0, 1.0])
     assert batch.collision_steps(0) == [15] and batch.arrival_time(0) == 21
 
 
 def test_random_weights_on_a_generated_world():
     scene = Scene.build(_world("suite-011"), EXP)
     B = np.random.default_rng(3).uniform([0.2, 0.0, 0.2], [3.0, 2.0, 4.0], size=(40, 3))
-    batch = make_runner(scene, EXP).deterministic(EXP, B)
+    batch = make_runner(scene).deterministic(EXP, B)
     for i, b in enumerate(B):
         _assert_same_path(batch, i, deterministic(scene, EXP, b))
 
@@ -89,7 +89,7 @@ def test_overflowing_weights_are_refused_like_the_reference():
     with pytest.raises(PathplanError, match="overflows"):
         deterministic(scene, EXP, np.array([1e308, 1e308, 1e308]))
     with pytest.raises(PathplanError, match="not finite for 1 of 2"):
-        make_runner(scene, EXP).deterministic(EXP, [[1.0, 1.0, 1.0], [1e308, 1e308, 1e308]])
+        make_runner(scene).deterministic(EXP, [[1.0, 1.0, 1.0], [1e308, 1e308, 1e308]])
 
 
 def test_argmin_on_a_weight_field_and_on_teams_is_the_reference_path():
@@ -97,7 +97,7 @@ def test_argmin_on_a_weight_field_and_on_teams_is_the_reference_path():
     exp = config.with_overrides(EXP, weight_field={"cells": [2, 2]})
     scene = Scene.build(_world("fig1"), exp)
     field = np.random.default_rng(5).uniform([0.5, 0.0, 0.5], [3.0, 2.0, 3.0], size=(2, 4, 3))
-    batch = make_runner(scene, exp).deterministic(exp, field)
+    batch = make_runner(scene).deterministic(exp, field)
     for i, b in enumerate(field):
         _assert_same_path(batch, i, deterministic(scene, exp, b))
     assert len(set(batch.steps[:2].tolist())) > 1 or not np.array_equal(batch.positions[0], batch.positions[1])
@@ -105,7 +105,7 @@ def test_argmin_on_a_weight_field_and_on_teams_is_the_reference_path():
     for name in ("team_swap", "team_crossing"):
         team = TeamScene.build(config.load_world(name), team_exp)
         b = np.array(team_exp.objective.initial_weights())
-        got = make_runner(team, team_exp).deterministic(team_exp, b)
+        got = make_runner(team).deterministic(team_exp, b)
         ref = team_rollout(team, b, team_exp.policy.temperature, team_exp.reward)
         for r, ep in enumerate(ref.robots):
             n = ep.steps

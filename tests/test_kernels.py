@@ -17,10 +17,11 @@ from pathplan_cli.config import Experiment, World
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.records import EpisodeBatch
 from pathplan_cli.errors import PathplanError
-from pathplan_cli.fast import make_runner, step
+from pathplan_cli.fast import FastPathRefused, Reason, Refusal, make_runner, step
 from pathplan_cli.fast.geometry import segment_clearance
 from pathplan_cli.fast.loop import episodes
 from pathplan_cli.learn.reinforce import LearnerState, reference_chunk
+from pathplan_cli.learn.runner import why_slow
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -88,7 +89,7 @@ def experiment(**learning) -> Experiment:
 def both(world: World, exp: Experiment, n: int, seed: int = 0):
     """Run ``n`` episodes with the reference and with the kernel from the same start."""
     scene = Scene.build(world, exp)
-    runner = make_runner(scene, exp)
+    runner = make_runner(scene)
     runs = []
     for chunk in (reference_chunk, runner):
         state = LearnerState.start(exp)
@@ -176,7 +177,7 @@ def test_arrival_at_the_start_takes_no_step():
 def test_chunking_does_not_matter():
     world, exp = small(), experiment(epsilon=1e-3, batch=2, baseline=3)
     scene = Scene.build(world, exp)
-    runner = make_runner(scene, exp)
+    runner = make_runner(scene)
 
     def go(sizes):
         state = LearnerState.start(exp)
@@ -223,12 +224,21 @@ def test_compiled_exp_is_accurate():
     assert (w[-3:] == 0).all()
 
 
-def test_untabulable_worlds_raise_a_clear_error():
-    with pytest.raises(PathplanError, match="not exact"):
+def test_untabulable_worlds_are_refused_with_the_reason_as_data():
+    with pytest.raises(FastPathRefused) as err:
         make_runner(Scene.build(small(candidates={"v_max": 1, "step": 0.3}), Experiment()))
-    with pytest.raises(PathplanError, match="cells"):
+    assert err.value.refusal == Refusal(Reason.STEP_NOT_DYADIC, 0.3, (6.0, 6.0))
+    with pytest.raises(FastPathRefused) as err:
+        make_runner(Scene.build(small(start=[6.1, 6]), Experiment()))
+    assert err.value.refusal == Refusal(Reason.START_NOT_DYADIC, 1.0, (6.1, 6.0))
+    with pytest.raises(FastPathRefused) as err:
         big = small(arena={"width": 9000, "height": 9000}, goal=[8000, 8000])
         make_runner(Scene.build(big, Experiment()))
+    assert err.value.refusal.reason is Reason.TABLE_TOO_LARGE
+    assert err.value.refusal.cells == (9000 + 2 * 6 + 1) ** 2  # the arena's lattice and a margin of v_max
+    assert isinstance(err.value, PathplanError)  # bad input: exit 2 where it reaches the CLI
+    note = why_slow(err.value.refusal)
+    assert "8.12e+07 cells" in note and "candidates.step" in note
     scene = Scene.build(small(), Experiment())
     runner = make_runner(scene)
     other = Scene.build(small(), Experiment())

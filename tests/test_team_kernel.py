@@ -9,9 +9,10 @@ import yaml
 from runs_helpers import SMALL
 
 from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse
+from pathplan_cli.core.interaction import attraction_term, repulsion_term
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.team import TeamScene
-from pathplan_cli.fast import ChunkRunner, make_runner
+from pathplan_cli.fast import ChunkRunner, make_runner, step
 from pathplan_cli.learn.reinforce import LearnerState, reference_chunk, run
 from pathplan_cli.learn.runner import runner_for
 
@@ -98,3 +99,31 @@ def test_runner_for_gives_a_team_the_compiled_loop_or_says_why_not():
     data["robots"][1]["start"] = [74.3, 17]
     runner, note = runner_for(TeamScene.build(parse(World, data, "w"), exp), exp)
     assert runner is reference_chunk and "robot west" in note and "74.3" in note
+
+
+def test_the_repulsion_visits_only_the_robots_within_reach_and_equals_the_reference():
+    cand = make_runner(Scene.build(parse(World, yaml.safe_load(SMALL), "w"), Experiment())).candidates  # v_max 4
+    cvx, cvy, v_max = cand.vx, cand.vy, cand.v_max
+    K, R, L_rr, D_rr = len(cvx), 6, 3.0, 1e5
+    rng = np.random.default_rng(3)
+    Erep, Eatt = np.zeros(K), np.zeros(K)
+    visited = []
+    for _ in range(300):
+        px, py = rng.integers(0, 80, R).astype(float), rng.integers(0, 80, R).astype(float)
+        rho = rng.choice([0.0, 0.5, 1.0], R)
+        for att in (False, True):
+            inter = np.array([1.0, L_rr, D_rr, float(att), 4.0])
+            n = step.interaction(0, px[0], py[0], px, py, rho, inter, cand, Erep, Eatt)
+            nxt = np.stack([px[0] + cvx, py[0] + cvy], axis=1)
+            others = np.stack([px[1:], py[1:]], axis=1)
+            np.testing.assert_array_equal(Erep, repulsion_term(nxt, others, rho[0] + rho[1:], L_rr, D_rr))
+            if att:
+                assert n == R - 1  # the attraction sums over every robot
+                np.testing.assert_allclose(Eatt, attraction_term(nxt, others, 4.0), rtol=1e-13)
+            else:
+                # every robot a candidate reaches within L_rr is visited; none beyond v_max + L_rr + 1e-3
+                dist = np.hypot(px[1:] - px[0], py[1:] - py[0])
+                reach = L_rr + rho[0] + rho[1:]
+                assert (dist - v_max <= reach).sum() <= n <= (dist - v_max <= reach + 1e-3).sum()
+                visited.append(n)
+    assert 0 < np.mean(visited) < 1  # most robots are out of reach here, so most are skipped

@@ -120,7 +120,7 @@ def test_kernel_matches_reference_with_a_field_and_unvisited_cells_never_change(
     scene = Scene.build(w, e)
     n = 200
     out = []
-    for runner in (reference_chunk, make_runner(scene, e)):
+    for runner in (reference_chunk, make_runner(scene)):
         st = LearnerState.start(e)
         buf = EpisodeBatch.empty(n, scene.max_steps)
         runner(scene, e, st, st.rng.random((n, scene.max_steps)), buf)
@@ -153,7 +153,7 @@ def test_kernel_matches_reference_where_the_robot_stands_beyond_the_far_edges():
     n = 24
     b0 = LearnerState.start(e).b + np.linspace(0.0, 0.5, 18).reshape(6, 3) * [1, 1, 0]  # each cell its b1, b2
     runs = []
-    for runner in (reference_chunk, make_runner(scene, e)):
+    for runner in (reference_chunk, make_runner(scene)):
         st = LearnerState.start(e)
         st.b = b0.copy()
         st.rng = np.random.default_rng(5)

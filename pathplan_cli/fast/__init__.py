@@ -3,9 +3,10 @@
 Modules: ``structs`` (the loop's named inputs and outputs), ``geometry`` (segment
 clearance), ``step`` (one robot step's pieces), ``learning`` (reward, update, weight
 row), ``loop`` (the episode loop, with the deterministic argmin as a mode), ``tables``
-(tabulation, :class:`ChunkRunner`, :func:`make_runner`).
+(tabulation, :class:`ChunkRunner`, :func:`make_runner`), ``refusal`` (why a world is refused, as data).
 """
 
+from pathplan_cli.fast.refusal import FastPathRefused, Reason, Refusal
 from pathplan_cli.fast.tables import MAX_TABLE_CELLS, ChunkRunner, make_runner
 
-__all__ = ["MAX_TABLE_CELLS", "ChunkRunner", "make_runner"]
+__all__ = ["MAX_TABLE_CELLS", "ChunkRunner", "FastPathRefused", "Reason", "Refusal", "make_runner"]

@@ -40,36 +40,40 @@ def achievement(x, alpha, beta, gamma, delta):
 
 
 @njit(cache=True, nogil=True)
-def reward(rp, steps, arrived, clearance):
+def reward(params, steps, arrived, clearance):
     """``(R, R_time, R_dist)`` of :func:`pathplan_cli.core.reward.episode_reward` (Sect. 4.1)."""
-    r_time = achievement(float(steps), rp.time_alpha, rp.time_beta, rp.time_gamma, rp.time_delta) if arrived else 0.0
-    r_dist = achievement(clearance, rp.dist_alpha, rp.dist_beta, rp.dist_gamma, rp.dist_delta)
-    return rp.c1 * r_time + rp.c2 * r_dist, r_time, r_dist
+    r_time = (
+        achievement(float(steps), params.time_alpha, params.time_beta, params.time_gamma, params.time_delta)
+        if arrived
+        else 0.0
+    )
+    r_dist = achievement(clearance, params.dist_alpha, params.dist_beta, params.dist_gamma, params.dist_delta)
+    return params.c1 * r_time + params.c2 * r_dist, r_time, r_dist
 
 
 @njit(cache=True, nogil=True)
-def update(lp, b, grad, counters, R, el):
+def update(learning, b, grad, counters, R, el):
     """:func:`pathplan_cli.learn.reinforce.apply_update`: accumulate ``(R - Rbar) e`` row by row (``el``
     shaped like ``b``: each weight row's eligibility) and apply Eq. (16) at the end of a batch;
     mutates ``b``, ``grad`` and ``counters = (episode, baseline)``."""
     episode = int(counters[0])
     baseline = counters[1]
     adv = R
-    if lp.baseline > 0:
+    if learning.baseline > 0:
         adv = R - baseline
-        rate = max(1.0 / (episode + 1), 1.0 / lp.baseline)
+        rate = max(1.0 / (episode + 1), 1.0 / learning.baseline)
         baseline += rate * (R - baseline)
     rows, nt = b.shape
     for r in range(rows):
         for k in range(nt):
             grad[r, k] += adv * el[r, k]
     episode += 1
-    if episode % lp.batch == 0:
+    if episode % learning.batch == 0:
         for r in range(rows):
             for k in range(nt):
-                b[r, k] += lp.epsilon * grad[r, k]  # Eq. (16)
+                b[r, k] += learning.epsilon * grad[r, k]  # Eq. (16)
                 grad[r, k] = 0.0
-                if lp.clip:
+                if learning.clip:
                     b[r, k] = max(b[r, k], 0.0)
     counters[0] = episode
     counters[1] = baseline

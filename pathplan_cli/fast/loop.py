@@ -22,7 +22,7 @@ Deviations from the reference: those of :mod:`pathplan_cli.fast.step` and
 instead of ``(w / sum w) @ E``, and the segment check is skipped when the Lipschitz
 bound ``min(Dist(r), Dist(r')) - |v|/2`` proves the step can neither collide nor lower
 ``d_min`` (that skip changes no result). Weights and eligibilities agree with the
-reference to ~1e-12 relative in the tests, and a sampled action can differ only when
+reference within the tests' 1e-9 relative, and a sampled action can differ only when
 ``u * total`` falls within rounding of a cumulative-weight boundary; trajectories,
 collisions and arrivals agree exactly in the tests (``tests/test_kernels.py``,
 ``tests/test_team_kernel.py``).
@@ -63,24 +63,38 @@ seg_distance = njit(cache=True, nogil=True)(planar.point_segment_distance)
 
 
 @njit(cache=True, nogil=True)
-def episodes(m, st, uniforms, fixed, out, wk):
+def episodes(model, state, uniforms, fixed, out, work):
     """Run the chunk's episodes into ``out`` (rows ``0..n-1``); returns how many stopped because
     ``E_v`` was not finite (argmin mode only: the caller refuses such weights).
 
-    Learning (``fixed`` empty): ``len(uniforms)`` episodes at the learner's weights ``st.b``
-    (mutated, with ``st.grad`` and ``st.counters``), robot ``i`` at step ``t`` drawing with
+    Learning (``fixed`` empty): ``len(uniforms)`` episodes at the learner's weights ``state.b``
+    (mutated, with ``state.grad`` and ``state.counters``), robot ``i`` at step ``t`` drawing with
     ``uniforms[e, t * R + i]``. Argmin mode: one deterministic episode per row of ``fixed``
-    (n, rows, terms), nothing learned. ``wk`` is scratch (Work)."""
+    (n, rows, terms), nothing learned. ``work`` is scratch (Work)."""
     # the structures, unpacked once (see the module docstring)
-    sel, rp, lp = m.sel, m.rp, m.lp
-    rb, cand, ar = m.robots, m.cand, m.arena
-    dg, ec, dist, tb, tnx, tny = rb.dg, rb.ec, rb.dist, rb.tb, rb.nx, rb.ny
-    start, goal, v0, goal_radius, rho, dist_start = rb.start, rb.goal, rb.v0, rb.goal_radius, rb.rho, rb.dist_start
-    cvx, cvy, cix, ciy, nv, v_max = cand.vx, cand.vy, cand.ix, cand.iy, cand.nv, cand.v_max
+    selector, reward_params, learning = model.selector, model.reward, model.learning
+    robots, cand, arena = model.robots, model.cand, model.arena
+    dg, ec, dist, tb, tnx, tny = robots.goal_dist, robots.E_clsn, robots.dist, robots.table_start, robots.nx, robots.ny
+    start, goal, v0, goal_radius, rho, dist_start = (
+        robots.start,
+        robots.goal,
+        robots.v0,
+        robots.goal_radius,
+        robots.rho,
+        robots.dist_start,
+    )
+    cvx, cvy, cix, ciy, nv = cand.vx, cand.vy, cand.ix, cand.iy, cand.nv
     col_vx, col_h, col_k0 = cand.col_vx, cand.col_h, cand.col_k0
-    W, H, poly_x, poly_y, poly_off, circles = ar.W, ar.H, ar.poly_x, ar.poly_y, ar.poly_off, ar.circles
-    S, D_clsn, inter, worst = ar.max_steps, ar.D_clsn, ar.inter, ar.worst
-    Eg, Es, Ec, Ev, ks, d, w, blk, wbits, wscale, Erep, Eatt = wk
+    W, H, poly_x, poly_y, poly_off, circles = (
+        arena.W,
+        arena.H,
+        arena.poly_x,
+        arena.poly_y,
+        arena.poly_off,
+        arena.circles,
+    )
+    S, D_clsn, inter, worst = arena.max_steps, arena.D_clsn, arena.inter, arena.worst
+    Eg, Es, Ec, Ev, surv, dE, wt, block_sums, exp_bits, exp_scale, Erep, Eatt = work
     pos, vel, coll, r_pos, r_vel, r_coll = (
         out.positions,
         out.velocities,
@@ -90,33 +104,32 @@ def episodes(m, st, uniforms, fixed, out, wk):
         out.robot_collided,
     )
     pair_coll = out.pair_collided
-    counters = st.counters
-    R, K, nt = len(tnx), cvx.shape[0], st.b.shape[1]
+    counters = state.counters
+    R, K, nt = len(tnx), cvx.shape[0], state.b.shape[1]
     has_rep, has_att = inter[0] > 0, inter[3] > 0
-    per_cell = sel.nx * sel.ny > 1  # a step field: each weight row's eligibility summed per cell
+    per_cell = selector.nx * selector.ny > 1  # a step field: each weight row's eligibility summed per cell
     # the robots' state (allocated here, not passed in: the compiler then knows no output aliases it):
     # position r, its position p at the step's start, previous velocity, lattice point, goal distance,
-    # clearance to obstacles and to other robots, arrival, moving this step, choice, steps taken, the robots
-    # within reach of robot i (near),
+    # clearance to obstacles and to other robots, arrival, moving this step, choice, steps taken,
     # eligibility per robot (el) and per weight row of a step field (ce), their sum (tot), rewards (Rs)
     rx, ry, px, py, pvx, pvy = np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R)
     lx, ly, dgr, clear, rclear = np.zeros(R, np.int64), np.zeros(R, np.int64), np.zeros(R), np.zeros(R), np.zeros(R)
     arrived, active = np.zeros(R, np.bool_), np.zeros(R, np.bool_)
-    chosen, steps, near = np.zeros(R, np.int64), np.zeros(R, np.int64), np.zeros(R, np.int64)
+    chosen, steps = np.zeros(R, np.int64), np.zeros(R, np.int64)
     el, ce, tot, Rs = (
         np.zeros((R, nt)),
-        np.zeros((st.b.shape[0] if per_cell else 1, nt)),
+        np.zeros((state.b.shape[0] if per_cell else 1, nt)),
         np.zeros((1, nt)),
         np.zeros((R, 3)),
     )
-    T = lp.T
+    T = learning.T
     dcut = EXP_CUT * T
     inv_T = 1.0 / T
     fixed_mode = fixed.shape[0] > 0
-    c0 = weight_row(sel, 0, start[0, 0], start[0, 1])  # the record's weights: robot 0's at its start
+    c0 = weight_row(selector, 0, start[0, 0], start[0, 1])  # the record's weights: robot 0's at its start
     failed = 0
     for e in range(fixed.shape[0] if fixed_mode else uniforms.shape[0]):
-        b = fixed[e] if fixed_mode else st.b
+        b = fixed[e] if fixed_mode else state.b
         # begin: the record's header, every robot at its start
         out.index[e] = e if fixed_mode else int(counters[0])
         for k in range(nt):
@@ -126,7 +139,7 @@ def episodes(m, st, uniforms, fixed, out, wk):
         for i in range(R):
             rx[i], ry[i] = start[i, 0], start[i, 1]
             pvx[i], pvy[i] = v0[i, 0], v0[i, 1]
-            lx[i], ly[i] = rb.sx[i], rb.sy[i]
+            lx[i], ly[i] = robots.start_ix[i], robots.start_iy[i]
             dgr[i], _ = lookup(
                 dg, ec, tb[i], tnx[i], tny[i], lx[i], ly[i], rx[i], ry[i], goal[i, 0], goal[i, 1], D_clsn
             )
@@ -174,7 +187,7 @@ def episodes(m, st, uniforms, fixed, out, wk):
                     continue
                 # choose: E_v of all K (Eq. 1-5, then the interaction columns, in the order of
                 # objective.energy), the argmin or the Boltzmann draw among the survivors (Eq. 7)
-                q = weight_row(sel, i, rx[i], ry[i])  # b(r_t) of robot i (Sect. 4.3, section 13)
+                q = weight_row(selector, i, rx[i], ry[i])  # b(r_t) of robot i (Sect. 4.3, section 13)
                 b0, b1, b2 = b[q, 0], b[q, 1], b[q, 2]
                 lo, nx, ny = tb[i], tnx[i], tny[i]
                 ix, iy = lx[i], ly[i]
@@ -189,7 +202,7 @@ def episodes(m, st, uniforms, fixed, out, wk):
                 if has_rep or has_att:
                     brep = b[q, 3] if has_rep else 0.0
                     batt = b[q, nt - 1] if has_att else 0.0
-                    interaction(i, rx[i], ry[i], px, py, rho, inter, v_max, cvx, cvy, near, Erep, Eatt)
+                    interaction(i, rx[i], ry[i], px, py, rho, inter, cand, Erep, Eatt)
                     for k in range(K):
                         if has_rep:
                             Ev[k] = Ev[k] + Erep[k] * brep
@@ -200,12 +213,12 @@ def episodes(m, st, uniforms, fixed, out, wk):
                     chosen[i] = first_min(Ev, K, mn)  # policy.argmin
                     stuck = stuck or chosen[i] < 0
                     continue
-                n = survivors(Ev, K, mn, dcut, ks, d)
+                n = survivors(Ev, K, mn, dcut, surv, dE)
                 nb = (n + 3) // 4
-                weights(d, inv_T, 4 * nb, w, wbits, wscale)  # Eq. (7), unnormalised
-                total, sg, ss, sc = sums(w, ks, Eg, Es, Ec, nb, blk)
-                j = draw(w, blk, nb, n, uniforms[e, t * R + i] * total)
-                kc = ks[j]  # the chosen candidate
+                weights(dE, inv_T, 4 * nb, wt, exp_bits, exp_scale)  # Eq. (7), unnormalised
+                total, sg, ss, sc = sums(wt, surv, Eg, Es, Ec, nb, block_sums)
+                j = draw(wt, block_sums, nb, n, uniforms[e, t * R + i] * total)
+                kc = surv[j]  # the chosen candidate
                 chosen[i] = kc
                 # the eligibility of robot i's own policy, Eq. (14)-(15), per robot and per weight row
                 e0 = -(Eg[kc] - sg / total) / T
@@ -222,8 +235,8 @@ def episodes(m, st, uniforms, fixed, out, wk):
                     sr = 0.0
                     sa = 0.0
                     for jj in range(4 * nb):
-                        sr += w[jj] * Erep[ks[jj]]
-                        sa += w[jj] * Eatt[ks[jj]]
+                        sr += wt[jj] * Erep[surv[jj]]
+                        sa += wt[jj] * Eatt[surv[jj]]
                     c = 3
                     if has_rep:
                         er = -(Erep[kc] - sr / total) / T
@@ -283,7 +296,7 @@ def episodes(m, st, uniforms, fixed, out, wk):
                     p += 1
         # reward: every robot's, then the team's (mean or worst)
         for i in range(R):
-            Rs[i, 0], Rs[i, 1], Rs[i, 2] = reward(rp, steps[i], arrived[i], min(clear[i], rclear[i]))
+            Rs[i, 0], Rs[i, 1], Rs[i, 2] = reward(reward_params, steps[i], arrived[i], min(clear[i], rclear[i]))
         if worst:
             wi = 0
             for i in range(1, R):
@@ -303,7 +316,7 @@ def episodes(m, st, uniforms, fixed, out, wk):
             for k in range(nt):
                 tot[0, k] += el[i, k]
         if not fixed_mode:  # update: each weight row's eligibility, per cell, per robot, or the team's sum
-            update(lp, st.b, st.grad, counters, Rt, ce if per_cell else (el if sel.per_robot else tot))
+            update(learning, state.b, state.grad, counters, Rt, ce if per_cell else (el if selector.per_robot else tot))
         # record
         n_steps = 0
         all_arrived = True
@@ -333,5 +346,5 @@ def episodes(m, st, uniforms, fixed, out, wk):
         out.R[e], out.R_time[e], out.R_dist[e] = Rt, Rtt, Rtd
         for k in range(nt):
             out.eligibility[e, k] = math.nan if fixed_mode else tot[0, k]
-            out.b_after[e, k] = b[c0, k]  # st.b, updated in place, when learning
+            out.b_after[e, k] = b[c0, k]  # state.b, updated in place, when learning
     return failed

@@ -238,43 +238,63 @@ def first_min(Ev, K, m):
 
 
 @njit(cache=True, nogil=True)
-def interaction(i, rx, ry, px, py, rho, inter, v_max, cvx, cvy, near, Erep, Eatt):
+def interaction(i, rx, ry, px, py, rho, inter, cand, Erep, Eatt):
     """Repulsion and attraction (:mod:`pathplan_cli.core.interaction`) of robot ``i``'s K candidates
-    against the others at ``(px, py)`` (their positions at t), into ``Erep``, ``Eatt``; ``near`` is
-    scratch of R robot indices.
+    ``cand`` (:class:`~pathplan_cli.fast.structs.Candidates`) against the others at ``(px, py)`` (their
+    positions at t), into ``Erep``, ``Eatt``. Returns how many robots it visited.
 
-    Without the attraction, only the robots that a candidate can bring within ``L_rr`` of a gap are
-    visited: a robot farther than ``v_max + L_rr + rho_i + rho_j`` from ``(rx, ry)`` is beyond reach of
-    every candidate (triangle inequality, with a margin of 1e-6), and there the repulsion is
-    ``-L_rr^2`` whatever the others are (as the reference's ``min(gap, L_rr)``): one pass over R,
-    then K times the near ones only, not K times R."""
+    Without the attraction, a robot ``j`` counts only for the candidates that bring robot ``i``'s
+    centre within ``reach = L_rr + rho_i + rho_j`` of it: beyond, the repulsion is ``-L_rr^2`` whatever
+    the rounding (the reference's ``min(gap, L_rr)``). So a robot farther than ``v_max + reach`` is
+    skipped, and of a near one only the candidates in the box of lattice velocities around the disc
+    ``|r_i + v - p_j| <= reach`` are visited (both with a margin of 1e-6): each robot step costs about
+    ``K + (near robots) x (2 reach / s)^2``, not ``K x R``. The minimum over robots is exact in any
+    order, so the result is the reference's. The attraction sums over every robot and candidate."""
     R = len(px)
-    has_att = inter[3] > 0
+    K = len(cand.vx)
     L_rr, D_rr, d_0 = inter[1], inter[2], inter[4]
-    n_near = 0
-    for j in range(R):
-        if j == i:
-            continue
-        reach = L_rr + (rho[i] + rho[j])
-        if has_att or math.hypot(rx - px[j], ry - py[j]) - v_max <= reach * (1.0 + 1e-6) + 1e-6:
-            near[n_near] = j
-            n_near += 1
-    for k in range(len(cvx)):
-        nx_ = rx + cvx[k]
-        ny_ = ry + cvy[k]
-        g = np.inf
-        a = 0.0
-        for q in range(n_near):
-            j = near[q]
-            dx = nx_ - px[j]
-            dy = ny_ - py[j]
-            reach = L_rr + (rho[i] + rho[j])
-            # hypot (the reference's) only where the gap may be within L_rr, or for the attraction:
-            # beyond, the repulsion is -L_rr^2 whatever the rounding (a margin of 1e-9 relative)
-            if has_att or dx * dx + dy * dy <= reach * reach * (1.0 + 1e-9):
-                d = math.hypot(dx, dy)
+    cvx, cvy = cand.vx, cand.vy
+    if inter[3] > 0:  # the attraction: every robot, every candidate
+        for k in range(K):
+            nx_ = rx + cvx[k]
+            ny_ = ry + cvy[k]
+            g = np.inf
+            a = 0.0
+            for j in range(R):
+                if j == i:
+                    continue
+                d = math.hypot(nx_ - px[j], ny_ - py[j])
                 g = min(g, d - (rho[i] + rho[j]))
                 x = max(d - d_0, 0.0)
                 a += x * x
+            Erep[k] = D_rr if g <= 0.0 else -(min(g, L_rr) * min(g, L_rr))
+            Eatt[k] = a
+        return R - 1
+    s, nv, col_h, col_k0 = cand.step, cand.nv, cand.col_h, cand.col_k0
+    for k in range(K):
+        Erep[k] = np.inf  # the smallest gap so far
+        Eatt[k] = 0.0
+    visited = 0
+    for j in range(R):
+        if j == i:
+            continue
+        gap0 = rho[i] + rho[j]
+        reach = L_rr + gap0
+        box = reach * (1.0 + 1e-6) + 1e-6
+        cx, cy = px[j] - rx, py[j] - ry  # robot j from robot i: the disc's centre in velocity space
+        if math.hypot(cx, cy) - cand.v_max > box:
+            continue
+        visited += 1
+        for c in range(max(math.ceil((cx - box) / s), -nv), min(math.floor((cx + box) / s), nv) + 1):
+            h = col_h[c + nv]
+            k0 = col_k0[c + nv] + h
+            for iy in range(max(math.ceil((cy - box) / s), -h), min(math.floor((cy + box) / s), h) + 1):
+                k = k0 + iy
+                dx = (rx + cvx[k]) - px[j]
+                dy = (ry + cvy[k]) - py[j]
+                if dx * dx + dy * dy <= reach * reach * (1.0 + 1e-9):  # hypot (the reference's) only here
+                    Erep[k] = min(Erep[k], math.hypot(dx, dy) - gap0)
+    for k in range(K):
+        g = Erep[k]
         Erep[k] = D_rr if g <= 0.0 else -(min(g, L_rr) * min(g, L_rr))
-        Eatt[k] = a
+    return visited

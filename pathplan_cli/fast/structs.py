@@ -21,16 +21,17 @@ LANES = 8
 
 class Robots(NamedTuple):
     """Every robot's lattice tables and constants, robot ``i`` at row ``i``. The tables are flat:
-    robot ``i``'s at ``tb[i]..tb[i+1]``, its lattice point ``(ix, iy)`` at ``tb[i] + ix * ny[i] + iy``."""
+    robot ``i``'s at ``table_start[i]..table_start[i+1]``, its lattice point ``(ix, iy)`` at
+    ``table_start[i] + ix * ny[i] + iy``."""
 
-    dg: np.ndarray  # |goal - p|
-    ec: np.ndarray  # E_clsn(p), Eq. (5)
+    goal_dist: np.ndarray  # |goal - p|
+    E_clsn: np.ndarray  # E_clsn(p), Eq. (5)
     dist: np.ndarray  # Dist(p)
-    tb: np.ndarray  # (R + 1,) int64
+    table_start: np.ndarray  # (R + 1,) int64
     nx: np.ndarray  # (R,) int64
     ny: np.ndarray
-    sx: np.ndarray  # the start's lattice point
-    sy: np.ndarray
+    start_ix: np.ndarray  # the start's lattice point
+    start_iy: np.ndarray
     start: np.ndarray  # (R, 2)
     goal: np.ndarray  # (R, 2)
     v0: np.ndarray  # (R, 2)
@@ -50,6 +51,7 @@ class Candidates(NamedTuple):
     col_h: np.ndarray
     col_k0: np.ndarray
     nv: int  # half-width of the window, in lattice steps
+    step: float  # the lattice spacing s (world units)
     v_max: float  # the largest |v| (world units per step)
 
 
@@ -110,9 +112,9 @@ class Model(NamedTuple):
     robots: Robots
     cand: Candidates
     arena: Arena
-    sel: Selector
-    rp: RewardParams
-    lp: Learning
+    selector: Selector
+    reward: RewardParams
+    learning: Learning
 
 
 class State(NamedTuple):
@@ -136,30 +138,30 @@ class Work(NamedTuple):
     Es: np.ndarray
     Ec: np.ndarray
     Ev: np.ndarray  # (KP - 4,) E_v, padded with +inf
-    ks: np.ndarray  # survivors' indices
-    d: np.ndarray  # survivors' E_v - min E_v
-    w: np.ndarray  # survivors' weights
-    blk: np.ndarray  # (KP // 4,) sums of blocks of 4 weights
-    wbits: np.ndarray  # 2^n of the exp, as int64 bits ...
-    wscale: np.ndarray  # ... and as float64 (a view of wbits)
+    surv: np.ndarray  # the survivors' candidate indices, then 4 of padding
+    dE: np.ndarray  # the survivors' E_v - min E_v
+    weight: np.ndarray  # the survivors' Boltzmann weights
+    block_sums: np.ndarray  # (KP // 4,) sums of blocks of 4 weights
+    exp_bits: np.ndarray  # 2^n of the exp, as int64 bits ...
+    exp_scale: np.ndarray  # ... and as float64 (a view of exp_bits)
     Erep: np.ndarray  # interaction columns of all K
     Eatt: np.ndarray
 
     @classmethod
     def empty(cls, K: int) -> Work:
         kp = -(-K // LANES) * LANES + 4
-        wbits = np.zeros(kp, np.int64)
+        exp_bits = np.zeros(kp, np.int64)
         return cls(
             Eg=np.zeros(kp),
             Es=np.zeros(kp),
             Ec=np.zeros(kp),
             Ev=np.full(kp - 4, np.inf),
-            ks=np.zeros(kp, np.uint64),
-            d=np.zeros(kp),
-            w=np.zeros(kp),
-            blk=np.zeros(kp // 4),
-            wbits=wbits,
-            wscale=wbits.view(np.float64),
+            surv=np.zeros(kp, np.uint64),
+            dE=np.zeros(kp),
+            weight=np.zeros(kp),
+            block_sums=np.zeros(kp // 4),
+            exp_bits=exp_bits,
+            exp_scale=exp_bits.view(np.float64),
             Erep=np.zeros(kp),
             Eatt=np.zeros(kp),
         )

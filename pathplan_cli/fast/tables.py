@@ -16,19 +16,20 @@ point outside the arena has ``Dist = 0``, i.e. ``E_clsn = D_clsn``; a position
 off the table (the robot left the arena, which happens only when ``b3 <= 0``) is
 handled per candidate, with ``E_clsn = D_clsn`` and the goal distance computed
 on the fly (``math.hypot``, the same libm routine as ``np.hypot``). A
-non-dyadic lattice or a table above :data:`MAX_TABLE_CELLS` cells raises
-:class:`~pathplan_cli.errors.PathplanError`: use the reference runner
-(``learn.reference_chunk``) for such worlds.
+non-dyadic lattice or a table above :data:`MAX_TABLE_CELLS` cells is refused
+with :class:`~pathplan_cli.fast.refusal.FastPathRefused` (the reason as data):
+use the reference runner (``learn.reference_chunk``) for such worlds.
 
-Speed (fig1, K = 709, 2-core VM shared with other jobs): ~2.7 ns per candidate
-per step over the first episodes (``pathplan bench``); learning shrinks b2 and
-so widens the policy over a long run: more survivors, more time per step. See
-``benchmarks/bench_learn.py``.
+Speed: ``benchmarks/bench_kernel_cpu.py`` and ``benchmarks/bench_floor.py`` (the README's
+performance table holds the measured numbers); learning shrinks b2 and so widens
+the policy over a long run: more survivors, more time per step
+(``benchmarks/bench_learn.py``).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -38,6 +39,7 @@ from pathplan_cli.core.records import EpisodeBatch
 from pathplan_cli.core.team import TeamScene
 from pathplan_cli.errors import PathplanError
 from pathplan_cli.fast.loop import episodes
+from pathplan_cli.fast.refusal import FastPathRefused, Reason, Refusal
 from pathplan_cli.fast.structs import (
     Arena,
     Candidates,
@@ -57,7 +59,7 @@ MAX_TABLE_CELLS = 50_000_000
 
 
 def _dyadic_exponent(values: list[float], limit: int = 30) -> int | None:
-    """Smallest q <= limit with every value * 2^q an integer, or None."""
+    """Smallest q <= limit with every value * 2^q an integer (exact sums in float64), or None."""
     for q in range(limit + 1):
         if all(float(v) * 2.0**q == math.floor(float(v) * 2.0**q) for v in values):
             return q
@@ -66,32 +68,36 @@ def _dyadic_exponent(values: list[float], limit: int = 30) -> int | None:
 
 def tabulate(scene: Scene) -> dict:
     """One robot's lattice: its tables (flat ``dg``, ``ec``, ``dist``, ``nx``, ``ny``, start point
-    ``sx``, ``sy``) and the candidates in lattice steps (``nv``, ``cix``, ``ciy``, columns)."""
+    ``sx``, ``sy``) and the candidates in lattice steps (``nv``, ``cix``, ``ciy``, columns).
+    Raises :class:`FastPathRefused` when the world cannot be tabulated exactly."""
     nonzero = np.abs(scene.candidates[scene.candidates != 0])
     s = float(nonzero.min()) if len(nonzero) else 1.0  # the lattice spacing: candidate (0, s)
+
+    def refuse(reason: Reason, cells: int = 0) -> FastPathRefused:
+        return FastPathRefused(Refusal(reason, s, tuple(float(x) for x in scene.start), cells))
+
     geo = scene.geometry
     lattice = scene.candidates / s
+    if not np.allclose(lattice, np.round(lattice), rtol=0, atol=1e-9):  # i*0.05 is not exactly i times 0.05
+        raise refuse(Reason.NOT_ONE_STEP)
+    if _dyadic_exponent([s]) is None:
+        raise refuse(Reason.STEP_NOT_DYADIC)
     if not np.array_equal(lattice, np.round(lattice)):
-        raise PathplanError("fast path: candidate velocities are not on one lattice s*Z^2")
+        raise refuse(Reason.NOT_ONE_STEP)
+    q = _dyadic_exponent([s, *scene.start])
+    if q is None:
+        raise refuse(Reason.START_NOT_DYADIC)
     nv = int(np.abs(lattice).max()) if len(lattice) else 0
     reach = abs(scene.start).max() + scene.max_steps * nv * s + geo.width + geo.height
-    q = _dyadic_exponent([s, *scene.start])
-    if q is None or reach * 2.0**q >= 2.0**52:
-        raise PathplanError(
-            f"fast path: positions start + s*Z^2 (s = {s}, start = {scene.start.tolist()}) are not exact "
-            "in float64 (s and start must be multiples of a power of two, such as 1 or 0.5); "
-            "use the reference runner (learn.reference_chunk) for this world"
-        )
+    if reach * 2.0**q >= 2.0**52:
+        raise refuse(Reason.BEYOND_EXACT)
     kx_lo = math.floor((0.0 - scene.start[0]) / s) - nv
     kx_hi = math.ceil((geo.width - scene.start[0]) / s) + nv
     ky_lo = math.floor((0.0 - scene.start[1]) / s) - nv
     ky_hi = math.ceil((geo.height - scene.start[1]) / s) + nv
     nx, ny = kx_hi - kx_lo + 1, ky_hi - ky_lo + 1
     if nx * ny > MAX_TABLE_CELLS:
-        raise PathplanError(
-            f"fast path: the lattice table would have {nx * ny:.3g} cells (> {MAX_TABLE_CELLS:.0e}); "
-            "use a coarser candidates.step or the reference runner (learn.reference_chunk)"
-        )
+        raise refuse(Reason.TABLE_TOO_LARGE, nx * ny)
     # Tables, with the reference's own NumPy functions, row by row of x.
     xs = scene.start[0] + np.arange(kx_lo, kx_hi + 1) * s
     ys = scene.start[1] + np.arange(ky_lo, ky_hi + 1) * s
@@ -114,7 +120,7 @@ def tabulate(scene: Scene) -> dict:
     for c, h, k0 in zip(cols, col_h, col_k0, strict=True):
         expect = np.stack([np.full(2 * h + 1, c), np.arange(-h, h + 1)], axis=1)
         if not np.array_equal(lattice[k0 : k0 + 2 * h + 1], expect):
-            raise PathplanError("fast path: candidate set is not a symmetric lattice disc in vx, vy order")
+            raise refuse(Reason.NOT_A_DISC)
     return dict(dg=dg.ravel(), ec=ec.ravel(), dist=dist.ravel(), nx=nx, ny=ny, sx=-kx_lo, sy=-ky_lo, nv=nv, s=s,
                 cix=cix, ciy=ciy, cols=cols, col_h=col_h, col_k0=col_k0)  # fmt: skip
 
@@ -129,9 +135,13 @@ def _reward_params(experiment: Experiment) -> RewardParams:
 
 
 def _learning(experiment: Experiment) -> Learning:
-    lp = experiment.learning
+    learning = experiment.learning
     return Learning(
-        float(experiment.policy.temperature), float(lp.epsilon), int(lp.batch), int(lp.baseline), bool(lp.clip_weights)
+        float(experiment.policy.temperature),
+        float(learning.epsilon),
+        int(learning.batch),
+        int(learning.baseline),
+        bool(learning.clip_weights),
     )
 
 
@@ -148,7 +158,14 @@ class ChunkRunner:
         self.scene = scene
         team = scene if isinstance(scene, TeamScene) else TeamScene.alone(scene)
         self.team = team
-        tabs = [tabulate(s) for s in team.robots]
+        tabs = []
+        for name, robot in zip(team.names, team.robots, strict=True):
+            try:
+                tabs.append(tabulate(robot))
+            except FastPathRefused as err:
+                if isinstance(scene, TeamScene):  # say which robot
+                    raise FastPathRefused(replace(err.refusal, robot=name)) from None
+                raise
         t0 = tabs[0]
         self.nv, self.step = t0["nv"], t0["s"]
         cand = np.asarray(team.candidates, dtype=float)
@@ -162,18 +179,19 @@ class ChunkRunner:
             col_h=t0["col_h"],
             col_k0=t0["col_k0"],
             nv=self.nv,
+            step=float(self.step),
             v_max=float(np.hypot(cand[:, 0], cand[:, 1]).max()),
         )
         rs = team.robots
         self.robots = Robots(
-            dg=np.concatenate([t["dg"] for t in tabs]),
-            ec=np.concatenate([t["ec"] for t in tabs]),
+            goal_dist=np.concatenate([t["dg"] for t in tabs]),
+            E_clsn=np.concatenate([t["ec"] for t in tabs]),
             dist=np.concatenate([t["dist"] for t in tabs]),
-            tb=np.concatenate([[0], np.cumsum([t["nx"] * t["ny"] for t in tabs])]).astype(np.int64),
+            table_start=np.concatenate([[0], np.cumsum([t["nx"] * t["ny"] for t in tabs])]).astype(np.int64),
             nx=np.array([t["nx"] for t in tabs], np.int64),
             ny=np.array([t["ny"] for t in tabs], np.int64),
-            sx=np.array([t["sx"] for t in tabs], np.int64),
-            sy=np.array([t["sy"] for t in tabs], np.int64),
+            start_ix=np.array([t["sx"] for t in tabs], np.int64),
+            start_iy=np.array([t["sy"] for t in tabs], np.int64),
             start=np.array([s.start for s in rs], float),
             goal=np.array([s.goal for s in rs], float),
             v0=np.array([s.v0 for s in rs], float),
@@ -202,7 +220,7 @@ class ChunkRunner:
 
     @property
     def table_cells(self) -> int:
-        return int(self.robots.tb[-1])
+        return int(self.robots.table_start[-1])
 
     @property
     def weight_rows(self) -> int:
@@ -210,11 +228,11 @@ class ChunkRunner:
         return (self.team.size if self.team.per_robot else 1) * self.team.n_cells
 
     def _run(self, experiment: Experiment, st: State, uniforms: np.ndarray, fixed: np.ndarray, out: EpisodeBatch):
-        m = Model(
+        model = Model(
             self.robots, self.candidates, self.arena, self.selector, _reward_params(experiment), _learning(experiment)
         )
         outputs = Outputs(*(getattr(out, name) for name in Outputs._fields))  # the batch's arrays, by name
-        return episodes(m, st, uniforms, fixed, outputs, Work.empty(len(self.candidates.vx)))
+        return episodes(model, st, uniforms, fixed, outputs, Work.empty(len(self.candidates.vx)))
 
     def deterministic(self, experiment: Experiment, weights: np.ndarray) -> EpisodeBatch:
         """The argmin path (``learn.evaluate.deterministic``, Figs. 5-6) for each of ``n`` weight sets,
@@ -269,11 +287,10 @@ class ChunkRunner:
         state.baseline = float(st.counters[1])
 
 
-def make_runner(scene: Scene | TeamScene, experiment: Experiment | None = None) -> ChunkRunner:
+def make_runner(scene: Scene | TeamScene) -> ChunkRunner:
     """The compiled chunk runner for ``scene`` (tables built once; see the module docstring).
 
-    ``experiment`` is read at every call, not here (the tables depend on the
-    scene only); it is accepted for symmetry with ``learn.run``. Raises
-    :class:`~pathplan_cli.errors.PathplanError` when a robot's world cannot be tabulated exactly.
+    The experiment is read at every call (the tables depend on the scene only). Raises
+    :class:`~pathplan_cli.fast.refusal.FastPathRefused` when a robot's world cannot be tabulated exactly.
     """
     return ChunkRunner(scene)

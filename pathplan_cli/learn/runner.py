@@ -2,52 +2,44 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-
-import numpy as np
 
 from pathplan_cli.config import Experiment
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.team import TeamScene
-from pathplan_cli.errors import PathplanError
-from pathplan_cli.fast import make_runner
+from pathplan_cli.fast import MAX_TABLE_CELLS, FastPathRefused, Reason, Refusal, make_runner
 from pathplan_cli.learn.reinforce import reference_chunk
 
 SLOWER = "using the NumPy reference loop instead (about 100x slower)"
+_INEXACT = "so positions are not exact in float64 for the compiled loop"
 
 
-def _dyadic(x: float) -> bool:
-    """``x`` a multiple of some 2^-q (q <= 30): exact sums of it in float64."""
-    return any(float(x) * 2.0**q == math.floor(float(x) * 2.0**q) for q in range(31))
-
-
-def why_slow(scene: Scene | TeamScene, err: PathplanError) -> str:
-    """Why the compiled loop refused ``scene``, in the world's terms."""
-    if isinstance(scene, TeamScene):
-        for name, robot in zip(scene.names, scene.robots, strict=True):
-            try:
-                make_runner(robot)
-            except PathplanError as robot_err:
-                return f"robot {name}: {why_slow(robot, robot_err)}"
-        return str(err).removeprefix("fast path: ")
-    c = scene.candidates
-    nonzero = np.abs(c[c != 0])
-    s = float(nonzero.min()) if len(nonzero) else 1.0
-    if not np.allclose(c / s, np.round(c / s), rtol=0, atol=1e-9):  # i*0.05 is not exactly i times 0.05
-        return "this world's candidate velocities are not all multiples of one step"
-    if not _dyadic(s):
-        return (
-            f"this world's candidate step {s:g} is not a power-of-two fraction (such as 1, 0.5 or 0.25), "
-            "so positions are not exact in float64 for the compiled loop"
+def why_slow(refusal: Refusal) -> str:
+    """Why the compiled loop refused a world, in the world's terms."""
+    r, why = refusal.reason, ""
+    if r is Reason.NOT_ONE_STEP:
+        why = "this world's candidate velocities are not all multiples of one step"
+    elif r is Reason.STEP_NOT_DYADIC:
+        why = (
+            f"this world's candidate step {refusal.step:g} is not a power-of-two fraction (such as 1, 0.5 or 0.25), "
+            + _INEXACT
         )
-    if not all(_dyadic(x) for x in scene.start):
-        start = ", ".join(f"{x:g}" for x in scene.start)
-        return (
-            f"this world's start ({start}) is not a multiple of a power-of-two fraction, "
-            "so positions are not exact in float64 for the compiled loop"
+    elif r is Reason.START_NOT_DYADIC:
+        start = ", ".join(f"{x:g}" for x in refusal.start)
+        why = f"this world's start ({start}) is not a multiple of a power-of-two fraction, " + _INEXACT
+    elif r is Reason.BEYOND_EXACT:
+        why = (
+            f"this world's positions (start plus multiples of the step {refusal.step:g}) reach beyond 2^52 "
+            f"multiples of its finest power-of-two fraction, {_INEXACT}"
         )
-    return str(err).removeprefix("fast path: ").split("; use ")[0]
+    elif r is Reason.TABLE_TOO_LARGE:
+        why = (
+            f"the compiled loop's lattice table would have {refusal.cells:.3g} cells (more than "
+            f"{MAX_TABLE_CELLS:.0e}); a coarser candidates.step makes it smaller"
+        )
+    elif r is Reason.NOT_A_DISC:
+        why = "this world's candidate set is not a symmetric disc of lattice velocities"
+    return f"robot {refusal.robot}: {why}" if refusal.robot else why
 
 
 def runner_for(scene: Scene | TeamScene, experiment: Experiment) -> tuple[Callable, str | None]:
@@ -57,6 +49,6 @@ def runner_for(scene: Scene | TeamScene, experiment: Experiment) -> tuple[Callab
     reference is used, ``None`` otherwise.
     """
     try:
-        return make_runner(scene, experiment), None
-    except PathplanError as err:
-        return reference_chunk, f"{why_slow(scene, err)}; {SLOWER}"
+        return make_runner(scene), None
+    except FastPathRefused as err:
+        return reference_chunk, f"{why_slow(err.refusal)}; {SLOWER}"
