@@ -83,7 +83,7 @@ def floor(dg, ec, ny, base, dgr, pvx, pvy, b, col_vx, col_h, col_k0, cvy, inv_T,
 @njit(cache=True, nogil=True)
 def _pieces(dg, ec, ny, base, dgr, pvx, pvy, b, col_vx, col_h, col_k0, cvy, inv_T, u, wk, phase):
     """Run the pieces up to ``phase`` (1 energies .. 6 draw) for every state; the caller differences them."""
-    Eg, Es, Ec, Ev, ks, d, w, blk, wbits, wscale, Erep, Eatt = wk
+    Eg, Es, Ec, Ev, surv, dE, wt, block_sums, exp_bits, exp_scale, Erep, Eatt = wk
     acc = 0.0
     for s in range(len(base)):
         step.energy_window(dg, ec, ny, base[s], dgr[s], pvx[s], pvy[s], b[0], b[1], b[2], col_vx, col_h, col_k0, cvy,
@@ -94,19 +94,19 @@ def _pieces(dg, ec, ny, base, dgr, pvx, pvy, b, col_vx, col_h, col_k0, cvy, inv_
         if phase < 3:
             acc += mn
             continue
-        n = step.survivors(Ev, len(cvy), mn, CUT / inv_T, ks, d)
+        n = step.survivors(Ev, len(cvy), mn, CUT / inv_T, surv, dE)
         if phase < 4:
             acc += n
             continue
         nb = (n + 3) // 4
-        step.weights(d, inv_T, 4 * nb, w, wbits, wscale)
+        step.weights(dE, inv_T, 4 * nb, wt, exp_bits, exp_scale)
         if phase < 5:
             continue
-        total, sg, ss, sc = step.sums(w, ks, Eg, Es, Ec, nb, blk)
+        total, sg, ss, sc = step.sums(wt, surv, Eg, Es, Ec, nb, block_sums)
         if phase < 6:
             acc += total
             continue
-        acc += step.draw(w, blk, nb, n, u[s] * total)
+        acc += step.draw(wt, block_sums, nb, n, u[s] * total)
     return acc
 
 
@@ -128,12 +128,12 @@ def _states(world: str, experiment: str, episodes: int):
     for e in range(out.n):
         for t in range(int(out.steps[e])):
             x, y = out.positions[e, t]
-            ix = int(round((x - scene.start[0]) / s)) + int(rb.sx[0])
-            iy = int(round((y - scene.start[1]) / s)) + int(rb.sy[0])
+            ix = int(round((x - scene.start[0]) / s)) + int(rb.start_ix[0])
+            iy = int(round((y - scene.start[1]) / s)) + int(rb.start_iy[0])
             if not (nv <= ix < rb.nx[0] - nv and nv <= iy < ny - nv):
                 continue  # off-table windows are rare (b3 <= 0 only) and take the slow path
             base.append((ix - nv) * ny + iy)
-            dgr.append(rb.dg[ix * ny + iy])
+            dgr.append(rb.goal_dist[ix * ny + iy])
             pv = out.velocities[e, t - 1] if t > 0 else scene.v0
             pvx.append(pv[0])
             pvy.append(pv[1])
@@ -172,7 +172,7 @@ def main() -> None:
     fs = {k: v[sub] for k, v in s.items()}
     d_list = []
     for q in range(len(fs["base"])):
-        _pieces(rb.dg, rb.ec, ny, fs["base"][q : q + 1], fs["dgr"][q : q + 1], fs["pvx"][q : q + 1],
+        _pieces(rb.goal_dist, rb.E_clsn, ny, fs["base"][q : q + 1], fs["dgr"][q : q + 1], fs["pvx"][q : q + 1],
                 fs["pvy"][q : q + 1], b, cand.col_vx, cand.col_h, cand.col_k0, cand.vy, inv_T, fs["u"], wk, 3)  # fmt: skip
         Ev = wk.Ev[:K]
         dq = Ev - Ev.min()
@@ -183,11 +183,11 @@ def main() -> None:
     n_floor = len(fs["base"])
 
     def run_floor():
-        floor(rb.dg, rb.ec, ny, fs["base"], fs["dgr"], fs["pvx"], fs["pvy"], b, cand.col_vx, cand.col_h, cand.col_k0,
+        floor(rb.goal_dist, rb.E_clsn, ny, fs["base"], fs["dgr"], fs["pvx"], fs["pvy"], b, cand.col_vx, cand.col_h, cand.col_k0,
               cand.vy, inv_T, fs["u"], d_off, d_all, Ev, w, wbits)  # fmt: skip
 
     def run_phase(ph):
-        return lambda: _pieces(rb.dg, rb.ec, ny, s["base"], s["dgr"], s["pvx"], s["pvy"], b, cand.col_vx, cand.col_h,
+        return lambda: _pieces(rb.goal_dist, rb.E_clsn, ny, s["base"], s["dgr"], s["pvx"], s["pvy"], b, cand.col_vx, cand.col_h,
                                cand.col_k0, cand.vy, inv_T, s["u"], wk, ph)  # fmt: skip
 
     out = EpisodeBatch.empty(a.episodes, scene.max_steps)

@@ -4,7 +4,7 @@ One process (``--once``) builds the runner for a world, warms it up (compile
 or cache load excluded), then times ``--repeats`` chunks of ``--episodes``
 learning episodes from the experiment's initial state (the same work each
 time) on this thread's CPU time, and prints the least, as ns per candidate
-per step (CPU time / (steps * K)).
+per robot step (CPU time / (robot steps * K); a team world runs as a team).
 
 The default driver alternates such processes between this tree and, with
 ``--base DIR``, the ``pathplan_cli`` package of another tree (put first on
@@ -31,27 +31,29 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def once(world: str, experiment: str, episodes: int, repeats: int) -> dict:
-    """Time one process's repeats; the least CPU time per candidate-step, and every repeat's."""
+    """Time one process's repeats; the least CPU time per robot-candidate-step, and every repeat's.
+    A team world plans as a team (with ``experiments/team.yaml`` if ``experiment`` is not given)."""
     from pathplan_cli import config, fast
-    from pathplan_cli.core.objective import Scene
-    from pathplan_cli.core.records import EpisodeBatch
+    from pathplan_cli.core.team import build_scene
     from pathplan_cli.learn.reinforce import LearnerState
 
-    exp = config.load_experiment(experiment)
-    scene = Scene.build(config.load_world(world), exp)
+    w = config.load_world(world)
+    exp = config.load_experiment(experiment or str(ROOT / "experiments" / ("team.yaml" if w.robots else "paper.yaml")))
+    scene = build_scene(w, exp)
+    robots = len(w.team)
     K = len(scene.candidates)
     runner = fast.make_runner(scene)
-    warm = LearnerState.start(exp)
-    runner(scene, exp, warm, warm.rng.random((20, scene.max_steps)), EpisodeBatch.empty(20, scene.max_steps))
-    out = EpisodeBatch.empty(episodes, scene.max_steps)
+    warm = LearnerState.start(exp, robots)
+    runner(scene, exp, warm, warm.rng.random((20, scene.draws)), scene.new_batch(20))
+    out = scene.new_batch(episodes)
     cpu, steps = [], None
     for _ in range(repeats):
-        state = LearnerState.start(exp)
-        uniforms = state.rng.random((episodes, scene.max_steps))
+        state = LearnerState.start(exp, robots)
+        uniforms = state.rng.random((episodes, scene.draws))
         c0 = time.thread_time()
         runner(scene, exp, state, uniforms, out)
         cpu.append(time.thread_time() - c0)
-        steps = int(out.steps[: out.n].sum())
+        steps = int(out.robot_steps[: out.n].sum())
     per = [c / (steps * K) * 1e9 for c in cpu]
     return {"K": K, "steps": steps, "ns": min(per), "all_ns": per}
 
@@ -65,7 +67,7 @@ def drive(args: argparse.Namespace) -> None:
         for label, path in trees.items():
             env = dict(os.environ)
             env["PYTHONPATH"] = os.pathsep.join(filter(None, [path, env.get("PYTHONPATH")]))
-            cmd = [sys.executable, __file__, "--once", "--world", args.world, "--experiment", args.experiment]
+            cmd = [sys.executable, __file__, "--once", "--world", args.world, "--experiment", args.experiment or ""]
             cmd += ["--episodes", str(args.episodes), "--repeats", str(args.repeats)]
             r = json.loads(subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout)
             results[label].append(r["ns"])
@@ -83,7 +85,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", type=Path, help="a tree whose pathplan_cli is timed beside this one's")
     ap.add_argument("--world", default=str(ROOT / "worlds" / "fig1.yaml"))
-    ap.add_argument("--experiment", default=str(ROOT / "experiments" / "paper.yaml"))
+    ap.add_argument("--experiment", help="default: experiments/paper.yaml, a team's experiments/team.yaml")
     ap.add_argument("--episodes", type=int, default=5000, help="episodes per repeat (default 5000)")
     ap.add_argument("--repeats", type=int, default=13, help="repeats per process; the least counts (default 13)")
     ap.add_argument("--processes", type=int, default=5, help="processes per tree, alternating (default 5)")
