@@ -81,13 +81,13 @@ def floor(dg, ec, ny, base, dgr, pvx, pvy, b, col_vx, col_h, col_k0, cvy, inv_T,
 
 
 @njit(cache=True, nogil=True)
-def _pieces(dg, ec, ny, base, dgr, pvx, pvy, b, col_vx, col_h, col_k0, cvy, inv_T, u, wk, phase):
+def _pieces(dg, ec, ny, base, dgr, pvx, pvy, b, col_vx, col_h, col_k0, cvx, cvy, inv_T, u, wk, phase):
     """Run the pieces up to ``phase`` (1 energies .. 6 draw) for every state; the caller differences them."""
-    Eg, Es, Ec, Ev, surv, dE, wt, block_sums, exp_bits, exp_scale, Erep, Eatt = wk
+    Eg, Ec, Ev, surv, dE, wt, block_sums, exp_bits, exp_scale, Erep, Eatt = wk
     acc = 0.0
     for s in range(len(base)):
         step.energy_window(dg, ec, ny, base[s], dgr[s], pvx[s], pvy[s], b[0], b[1], b[2], col_vx, col_h, col_k0, cvy,
-                           Eg, Es, Ec, Ev)  # fmt: skip
+                           Eg, Ec, Ev)  # fmt: skip
         if phase < 2:
             continue
         mn = step.min_lanes(Ev)
@@ -102,7 +102,7 @@ def _pieces(dg, ec, ny, base, dgr, pvx, pvy, b, col_vx, col_h, col_k0, cvy, inv_
         step.weights(dE, inv_T, 4 * nb, wt, exp_bits, exp_scale)
         if phase < 5:
             continue
-        total, sg, ss, sc = step.sums(wt, surv, Eg, Es, Ec, nb, block_sums)
+        total, sg, ss, sc = step.sums(wt, surv, Eg, Ec, cvx, cvy, pvx[s], pvy[s], nb, block_sums)
         if phase < 6:
             acc += total
             continue
@@ -173,7 +173,8 @@ def main() -> None:
     d_list = []
     for q in range(len(fs["base"])):
         _pieces(rb.goal_dist, rb.E_clsn, ny, fs["base"][q : q + 1], fs["dgr"][q : q + 1], fs["pvx"][q : q + 1],
-                fs["pvy"][q : q + 1], b, cand.col_vx, cand.col_h, cand.col_k0, cand.vy, inv_T, fs["u"], wk, 3)  # fmt: skip
+                fs["pvy"][q : q + 1], b, cand.col_vx, cand.col_h, cand.col_k0, cand.vx, cand.vy, inv_T, fs["u"], wk,
+                3)  # fmt: skip
         Ev = wk.Ev[:K]
         dq = Ev - Ev.min()
         d_list.append(dq[dq <= CUT / inv_T])
@@ -188,7 +189,7 @@ def main() -> None:
 
     def run_phase(ph):
         return lambda: _pieces(rb.goal_dist, rb.E_clsn, ny, s["base"], s["dgr"], s["pvx"], s["pvy"], b, cand.col_vx, cand.col_h,
-                               cand.col_k0, cand.vy, inv_T, s["u"], wk, ph)  # fmt: skip
+                               cand.col_k0, cand.vx, cand.vy, inv_T, s["u"], wk, ph)  # fmt: skip
 
     out = EpisodeBatch.empty(a.episodes, scene.max_steps)
 

@@ -48,6 +48,7 @@ from pathplan_cli.fast.step import (
     EXP_CUT,
     dist_at,
     draw,
+    e_smth,
     energy_window,
     first_min,
     interaction,
@@ -94,7 +95,7 @@ def episodes(model, state, uniforms, fixed, out, work):
         arena.circles,
     )
     S, D_clsn, inter, worst = arena.max_steps, arena.D_clsn, arena.inter, arena.worst
-    Eg, Es, Ec, Ev, surv, dE, wt, block_sums, exp_bits, exp_scale, Erep, Eatt = work
+    Eg, Ec, Ev, surv, dE, wt, block_sums, exp_bits, exp_scale, Erep, Eatt = work
     pos, vel, coll, r_pos, r_vel, r_coll = (
         out.positions,
         out.velocities,
@@ -195,10 +196,10 @@ def episodes(model, state, uniforms, fixed, out, work):
                 base = lo + (ix - nv) * ny + iy
                 if fast:
                     energy_window(dg, ec, ny, base, dgr[i], pvx[i], pvy[i], b0, b1, b2, col_vx, col_h, col_k0, cvy,
-                                  Eg, Es, Ec, Ev)  # fmt: skip
+                                  Eg, Ec, Ev)  # fmt: skip
                 else:
                     terms_slow(dg, ec, lo, nx, ny, ix, iy, rx[i], ry[i], goal[i, 0], goal[i, 1], D_clsn, dgr[i], pvx[i],
-                               pvy[i], b0, b1, b2, cix, ciy, cvx, cvy, Eg, Es, Ec, Ev)  # fmt: skip
+                               pvy[i], b0, b1, b2, cix, ciy, cvx, cvy, Eg, Ec, Ev)  # fmt: skip
                 if has_rep or has_att:
                     brep = b[q, 3] if has_rep else 0.0
                     batt = b[q, nt - 1] if has_att else 0.0
@@ -216,13 +217,13 @@ def episodes(model, state, uniforms, fixed, out, work):
                 n = survivors(Ev, K, mn, dcut, surv, dE)
                 nb = (n + 3) // 4
                 weights(dE, inv_T, 4 * nb, wt, exp_bits, exp_scale)  # Eq. (7), unnormalised
-                total, sg, ss, sc = sums(wt, surv, Eg, Es, Ec, nb, block_sums)
+                total, sg, ss, sc = sums(wt, surv, Eg, Ec, cvx, cvy, pvx[i], pvy[i], nb, block_sums)
                 j = draw(wt, block_sums, nb, n, uniforms[e, t * R + i] * total)
                 kc = surv[j]  # the chosen candidate
                 chosen[i] = kc
                 # the eligibility of robot i's own policy, Eq. (14)-(15), per robot and per weight row
                 e0 = -(Eg[kc] - sg / total) / T
-                e1 = -(Es[kc] - ss / total) / T
+                e1 = -(e_smth(cvx, cvy, kc, pvx[i], pvy[i]) - ss / total) / T
                 e2 = -(Ec[kc] - sc / total) / T
                 el[i, 0] += e0
                 el[i, 1] += e1

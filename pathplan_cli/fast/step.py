@@ -43,10 +43,11 @@ _EXP_BIAS = 6755399441055744.0 + 1023.0  # 1.5 * 2^52 + the exponent bias: n + t
 
 
 @njit(cache=True, nogil=True)
-def energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, col_h, col_k0, cvy, Eg, Es, Ec, Ev):
+def energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, col_h, col_k0, cvy, Eg, Ec, Ev):
     """Eq. (1)-(5) for all K candidates from table cells ``base + c*ny + j`` (column ``c`` of the
-    candidate window, ``j`` in ``[-h_c, h_c]``): the terms into ``Eg, Es, Ec``, ``E_v`` into ``Ev``
-    (K,), in the order of ``objective.energy``."""
+    candidate window, ``j`` in ``[-h_c, h_c]``): the goal and collision terms into ``Eg, Ec``
+    (``E_smth`` is recomputed where needed, :func:`e_smth`), ``E_v`` into ``Ev`` (K,), in the order
+    of ``objective.energy``."""
     # Unsigned indices: numba then emits no negative-index wraparound, and the loop vectorises.
     for c in range(len(col_h)):
         dx = col_vx[c] - pvx
@@ -61,7 +62,6 @@ def energy_window(dg_tab, ec_tab, ny, base, dgr, pvx, pvy, b0, b1, b2, col_vx, c
             es = dx2 + dy * dy  # Eq. (4): |v - v_prev|^2
             eclsn = ec_tab[cb + j]  # Eq. (5), tabulated
             Eg[k0 + j] = eg
-            Es[k0 + j] = es
             Ec[k0 + j] = eclsn
             Ev[k0 + j] = eg * b0 + es * b1 + eclsn * b2  # Eq. (1)
 
@@ -85,7 +85,7 @@ def dist_at(dist_tab, lo, nx, ny, jx, jy):
 
 @njit(cache=True, nogil=True)
 def terms_slow(dg_tab, ec_tab, lo, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, pvx, pvy, b0, b1, b2,
-               cix, ciy, cvx, cvy, Eg, Es, Ec, Ev):  # fmt: skip
+               cix, ciy, cvx, cvy, Eg, Ec, Ev):  # fmt: skip
     """Terms and E_v candidate by candidate, for a window that leaves the table."""
     for k in range(len(cix)):
         dg, ec = lookup(dg_tab, ec_tab, lo, nx, ny, ix + cix[k], iy + ciy[k], rx + cvx[k], ry + cvy[k], gx, gy, D_clsn)
@@ -93,9 +93,8 @@ def terms_slow(dg_tab, ec_tab, lo, nx, ny, ix, iy, rx, ry, gx, gy, D_clsn, dgr, 
         dx = cvx[k] - pvx
         dy = cvy[k] - pvy
         Eg[k] = abs(g) * g
-        Es[k] = dx * dx + dy * dy
         Ec[k] = ec
-        Ev[k] = Eg[k] * b0 + Es[k] * b1 + Ec[k] * b2
+        Ev[k] = Eg[k] * b0 + (dx * dx + dy * dy) * b1 + Ec[k] * b2
 
 
 @njit(cache=True, nogil=True)
@@ -166,9 +165,17 @@ def weights(d, inv_T, n, w, wbits, wscale):
 
 
 @njit(cache=True, nogil=True)
-def sums(w, ks, Eg, Es, Ec, nb, blk):
+def e_smth(cvx, cvy, k, pvx, pvy):
+    """Eq. (4), ``|v_k - v_prev|^2``, with the arithmetic of :func:`energy_window` (so the same value)."""
+    dx = cvx[k] - pvx
+    dy = cvy[k] - pvy
+    return dx * dx + dy * dy
+
+
+@njit(cache=True, nogil=True)
+def sums(w, ks, Eg, Ec, cvx, cvy, pvx, pvy, nb, blk):
     """4-lane sums over ``4 * nb`` survivors ``ks`` (padding has w = 0), the terms read from the K
-    candidates' ``Eg, Es, Ec``.
+    candidates' ``Eg, Ec`` and ``E_smth`` recomputed (:func:`e_smth`).
 
     Fills ``blk[:nb]`` with the sums of blocks of 4 weights; returns
     ``(sum w, sum w Eg, sum w Es, sum w Ec)``.
@@ -189,10 +196,10 @@ def sums(w, ks, Eg, Es, Ec, nb, blk):
         g1 += w1 * Eg[k1]
         g2 += w2 * Eg[k2]
         g3 += w3 * Eg[k3]
-        s0 += w0 * Es[k0]
-        s1 += w1 * Es[k1]
-        s2 += w2 * Es[k2]
-        s3 += w3 * Es[k3]
+        s0 += w0 * e_smth(cvx, cvy, k0, pvx, pvy)
+        s1 += w1 * e_smth(cvx, cvy, k1, pvx, pvy)
+        s2 += w2 * e_smth(cvx, cvy, k2, pvx, pvy)
+        s3 += w3 * e_smth(cvx, cvy, k3, pvx, pvy)
         c0 += w0 * Ec[k0]
         c1 += w1 * Ec[k1]
         c2 += w2 * Ec[k2]

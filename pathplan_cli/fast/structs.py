@@ -134,8 +134,7 @@ alone the per-robot arrays are views of the episode's)."""
 class Work(NamedTuple):
     """Per-step scratch of K padded to ``KP`` (a multiple of LANES, plus a block of 4)."""
 
-    Eg: np.ndarray  # terms of all K
-    Es: np.ndarray
+    Eg: np.ndarray  # goal and collision terms of all K (E_smth is recomputed)
     Ec: np.ndarray
     Ev: np.ndarray  # (KP - 4,) E_v, padded with +inf
     surv: np.ndarray  # the survivors' candidate indices, then 4 of padding
@@ -153,7 +152,6 @@ class Work(NamedTuple):
         exp_bits = np.zeros(kp, np.int64)
         return cls(
             Eg=np.zeros(kp),
-            Es=np.zeros(kp),
             Ec=np.zeros(kp),
             Ev=np.full(kp - 4, np.inf),
             surv=np.zeros(kp, np.uint64),

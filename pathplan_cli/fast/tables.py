@@ -119,7 +119,8 @@ def tabulate(scene: Scene) -> dict:
     col_k0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     for c, h, k0 in zip(cols, col_h, col_k0, strict=True):
         expect = np.stack([np.full(2 * h + 1, c), np.arange(-h, h + 1)], axis=1)
-        if not np.array_equal(lattice[k0 : k0 + 2 * h + 1], expect):
+        column = scene.candidates[k0 : k0 + 2 * h + 1, 0]
+        if not np.array_equal(lattice[k0 : k0 + 2 * h + 1], expect) or not (column == column[0]).all():
             raise refuse(Reason.NOT_A_DISC)
     return dict(dg=dg.ravel(), ec=ec.ravel(), dist=dist.ravel(), nx=nx, ny=ny, sx=-kx_lo, sy=-ky_lo, nv=nv, s=s,
                 cix=cix, ciy=ciy, cols=cols, col_h=col_h, col_k0=col_k0)  # fmt: skip
@@ -175,7 +176,7 @@ class ChunkRunner:
             vy=np.ascontiguousarray(cand[:, 1]),
             ix=cix,
             iy=ciy,
-            col_vx=t0["cols"] * self.step,
+            col_vx=np.ascontiguousarray(cand[t0["col_k0"], 0]),  # each column's vx, as its candidates hold it
             col_h=t0["col_h"],
             col_k0=t0["col_k0"],
             nv=self.nv,
