@@ -21,17 +21,17 @@ LANES = 8
 
 class Robots(NamedTuple):
     """Every robot's lattice tables and constants, robot ``i`` at row ``i``. The tables are flat:
-    robot ``i``'s at ``tb[i]..tb[i+1]``, its lattice point ``(ix, iy)`` at ``tb[i] + ix * ny[i] + iy``."""
+    robot ``i``'s at ``table_start[i]..table_start[i+1]``, its lattice point ``(ix, iy)`` at
+    ``table_start[i] + ix * ny[i] + iy``."""
 
-    dg: np.ndarray  # |goal - p|
-    ec: np.ndarray  # E_clsn(p), Eq. (5)
+    goal_dist: np.ndarray  # |goal - p|
+    E_clsn: np.ndarray  # E_clsn(p), Eq. (5)
     dist: np.ndarray  # Dist(p)
-    tb: np.ndarray  # (R + 1,) int64
+    table_start: np.ndarray  # (R + 1,) int64
     nx: np.ndarray  # (R,) int64
     ny: np.ndarray
-    sx: np.ndarray  # the start's lattice point
-    sy: np.ndarray
-    off: np.ndarray  # (R, K) uint64: candidate offsets from the window's corner in robot i's table
+    start_ix: np.ndarray  # the start's lattice point
+    start_iy: np.ndarray
     start: np.ndarray  # (R, 2)
     goal: np.ndarray  # (R, 2)
     v0: np.ndarray  # (R, 2)
@@ -47,11 +47,12 @@ class Candidates(NamedTuple):
     vy: np.ndarray
     ix: np.ndarray  # (K,) in lattice steps
     iy: np.ndarray
-    off: np.ndarray  # (K,) table offset from the window's corner cell (ix - nv, iy)
     col_vx: np.ndarray  # columns of the window: vx, half-height, first k
     col_h: np.ndarray
     col_k0: np.ndarray
     nv: int  # half-width of the window, in lattice steps
+    step: float  # the lattice spacing s (world units)
+    v_max: float  # the largest |v| (world units per step)
 
 
 class Arena(NamedTuple):
@@ -111,9 +112,9 @@ class Model(NamedTuple):
     robots: Robots
     cand: Candidates
     arena: Arena
-    sel: Selector
-    rp: RewardParams
-    lp: Learning
+    selector: Selector
+    reward: RewardParams
+    learning: Learning
 
 
 class State(NamedTuple):
@@ -133,44 +134,32 @@ alone the per-robot arrays are views of the episode's)."""
 class Work(NamedTuple):
     """Per-step scratch of K padded to ``KP`` (a multiple of LANES, plus a block of 4)."""
 
-    Eg: np.ndarray  # terms of all K (off-table windows only)
-    Es: np.ndarray
+    Eg: np.ndarray  # goal and collision terms of all K (E_smth is recomputed)
     Ec: np.ndarray
     Ev: np.ndarray  # (KP - 4,) E_v, padded with +inf
-    ks: np.ndarray  # survivors' indices
-    cg: np.ndarray  # survivors' terms, compacted
-    cs: np.ndarray
-    cc: np.ndarray
-    d: np.ndarray  # survivors' E_v - min E_v
-    w: np.ndarray  # survivors' weights
-    blk: np.ndarray  # (KP // 4,) sums of blocks of 4 weights
-    wbits: np.ndarray  # 2^n of the exp, as int64 bits ...
-    wscale: np.ndarray  # ... and as float64 (a view of wbits)
-    Erep: np.ndarray  # interaction columns of all K ...
+    surv: np.ndarray  # the survivors' candidate indices, then 4 of padding
+    dE: np.ndarray  # the survivors' E_v - min E_v
+    weight: np.ndarray  # the survivors' Boltzmann weights
+    block_sums: np.ndarray  # (KP // 4,) sums of blocks of 4 weights
+    exp_bits: np.ndarray  # 2^n of the exp, as int64 bits ...
+    exp_scale: np.ndarray  # ... and as float64 (a view of exp_bits)
+    Erep: np.ndarray  # interaction columns of all K
     Eatt: np.ndarray
-    cr: np.ndarray  # ... and of the survivors, compacted
-    ca: np.ndarray
 
     @classmethod
     def empty(cls, K: int) -> Work:
         kp = -(-K // LANES) * LANES + 4
-        wbits = np.zeros(kp, np.int64)
+        exp_bits = np.zeros(kp, np.int64)
         return cls(
             Eg=np.zeros(kp),
-            Es=np.zeros(kp),
             Ec=np.zeros(kp),
             Ev=np.full(kp - 4, np.inf),
-            ks=np.zeros(kp, np.uint64),
-            cg=np.zeros(kp),
-            cs=np.zeros(kp),
-            cc=np.zeros(kp),
-            d=np.zeros(kp),
-            w=np.zeros(kp),
-            blk=np.zeros(kp // 4),
-            wbits=wbits,
-            wscale=wbits.view(np.float64),
+            surv=np.zeros(kp, np.uint64),
+            dE=np.zeros(kp),
+            weight=np.zeros(kp),
+            block_sums=np.zeros(kp // 4),
+            exp_bits=exp_bits,
+            exp_scale=exp_bits.view(np.float64),
             Erep=np.zeros(kp),
             Eatt=np.zeros(kp),
-            cr=np.zeros(kp),
-            ca=np.zeros(kp),
         )
