@@ -52,10 +52,10 @@ def spec(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def reference(spec, tmp_path_factory) -> dict[str, list[float]]:
-    """Every point learned by a plain `training.start` + `train`, one after the other."""
+    """Every point learned by a plain `training.create_run` + `train`, one after the other."""
     out = tmp_path_factory.mktemp("plain")
     for p in load_sweep(spec).points:
-        training.train(training.start(p.world, p.experiment, out / p.name))
+        training.train(training.create_run(p.world, p.experiment, out / p.name))
     return weights(out)
 
 

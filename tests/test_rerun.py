@@ -27,8 +27,8 @@ def test_make_demo_installs_the_package_alone_and_test_the_dev_tools():
         return [line for line in res.stdout.splitlines() if "pip install" in line and "--upgrade pip" not in line]
 
     assert recipe("demo") == [".venv/bin/python -m pip install --quiet -e ."]
-    assert any("'.[dev,ray]'" in line for line in recipe("test"))
-    assert any("'.[dev,ray]'" in line for line in recipe("lint"))
+    assert any("'.[dev,ray,baselines]'" in line for line in recipe("test"))
+    assert any("'.[dev,ray,baselines]'" in line for line in recipe("lint"))
 
 
 @needs_make

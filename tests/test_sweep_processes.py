@@ -78,7 +78,7 @@ def test_a_killed_pool_worker_s_runs_are_run_again_and_end_with_the_weights_of_p
     assert len(list(out.glob("*/*/before.json"))) == 4
     plain = tmp_path / "plain"
     for p in load_sweep(spec).points:
-        training.train(training.start(p.world, p.experiment, plain / p.name))
+        training.train(training.create_run(p.world, p.experiment, plain / p.name))
     for f in plain.glob("*/*/weights.json"):  # bit for bit, the runs that were killed and resumed too
         assert json.loads(f.read_text())["final"] == json.loads((out / f.relative_to(plain)).read_text())["final"]
 
