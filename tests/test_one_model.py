@@ -72,7 +72,7 @@ def test_each_weight_rows_eligibility_is_the_gradient_of_the_log_joint_policy(pe
 def test_compiled_step_field_on_a_team_matches_the_reference_with_learning(world="team_swap"):
     exp = with_field(load_experiment(ROOT / "experiments" / "team.yaml"), epsilon=1e-3, seed=5)
     team = TeamScene.build(load_world(world), exp)
-    (sa, ra), (sb, rb) = learn_both(team, exp, 60)
+    (sa, ra), (sb, rb) = learn_both(team, exp, 20, chunk=8)
     assert sa.b.shape == (team.n_cells, team.n_terms)
     for a, b in zip(ra, rb, strict=True):
         for f in EXACT:

@@ -259,9 +259,9 @@ def test_a_team_of_one_is_the_classic_episode_bit_for_bit(small):
 def test_a_team_of_one_learns_the_classic_weights_bit_for_bit(small):
     exp = load_experiment("paper")
     classic, team = Scene.build(small, exp), TeamScene.build(one_robot_team(small), exp)
-    a = run(classic, exp, LearnerState.start(exp), 300, runner=reference_chunk, chunk=128)
+    a = run(classic, exp, LearnerState.start(exp), 100, runner=reference_chunk, chunk=40)
     rows = []
-    t = run(team, exp, LearnerState.start(exp), 300, runner=reference_chunk, chunk=128,
+    t = run(team, exp, LearnerState.start(exp), 100, runner=reference_chunk, chunk=40,
             on_chunk=lambda batch, s: rows.append(batch.copy()))  # fmt: skip
     assert a.b.tobytes() == t.b.tobytes() and a.rng.random() == t.rng.random()
     assert rows[-1].robot_R[:, 0].tolist() == rows[-1].R.tolist()

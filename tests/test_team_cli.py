@@ -11,7 +11,8 @@ from runs_helpers import invoke
 
 from pathplan_cli.config import load_experiment, load_world
 from pathplan_cli.core.team import TeamScene
-from pathplan_cli.learn.reinforce import LearnerState, reference_chunk, run
+from pathplan_cli.fast import make_runner
+from pathplan_cli.learn.reinforce import LearnerState, run
 from pathplan_cli.runlog import read_log
 from pathplan_cli.runlog.decode import message_to_dict, parse
 from pathplan_cli.runlog.schema import encode_team
@@ -61,9 +62,10 @@ def test_the_log_holds_every_robots_path(tmp_path):
     exp = load_experiment(TEAM)
     team = TeamScene.build(load_world(CROSS), exp)
     rows = []
-    run(team, exp, LearnerState.start(exp), 30, runner=reference_chunk, chunk=30,
+    run(team, exp, LearnerState.start(exp), 30, runner=make_runner(team), chunk=30,
         on_chunk=lambda batch, _s: rows.append(batch.copy()))  # fmt: skip
     batch = rows[0]
+    assert batch.pair_collided[: batch.n].any()  # some messages carry collision pairs
     for i, data in enumerate(encode_team(batch, list(team.names), list(team.term_names))):
         d = message_to_dict(parse(data))
         assert [r["name"] for r in d["robots"]] == list(team.names)

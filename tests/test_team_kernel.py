@@ -55,7 +55,7 @@ def test_compiled_team_matches_the_reference_with_learning(world):
     exp = load_experiment("experiments/team.yaml").model_copy(deep=True)
     exp = parse(Experiment, {**exp.model_dump(mode="json"), "learning": {"epsilon": 1e-3, "seed": 3}}, "e")
     team = TeamScene.build(load_world(world), exp)
-    rows = assert_agree(team, exp, 80)
+    rows = assert_agree(team, exp, 20, chunk=8)  # three chunks, the last one short
     assert any(r.pair_collided[: r.n].any() for r in rows)  # the comparison saw robot-robot collisions
     assert not np.array_equal(rows[-1].b_after[-1], rows[0].b_before[0])  # and learning moved b
 

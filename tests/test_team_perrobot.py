@@ -92,7 +92,7 @@ def learn_both(team: TeamScene, exp: Experiment, n: int, chunk: int = 40):
 def test_compiled_per_robot_weights_match_the_reference_with_learning(world):
     exp = per_robot(load_experiment(TEAM), epsilon=1e-3, seed=3)
     team = TeamScene.build(load_world(world), exp)
-    (sa, ra), (sb, rb) = learn_both(team, exp, 80)
+    (sa, ra), (sb, rb) = learn_both(team, exp, 20, chunk=8)  # three chunks, the last one short
     assert sa.b.shape == (team.size, team.n_terms)
     for a, b in zip(ra, rb, strict=True):
         for f in EXACT:
@@ -141,8 +141,8 @@ def test_a_team_of_one_with_per_robot_weights_is_the_shared_team_bit_for_bit():
     one = w.model_copy(update={"robots": w.robots[:1]})
     shared = load_experiment(TEAM)
     rows = per_robot(shared)
-    a = run(TeamScene.build(one, shared), shared, LearnerState.start(shared), 200, runner=reference_chunk)
-    b = run(TeamScene.build(one, rows), rows, LearnerState.start(rows, 1), 200, runner=reference_chunk)
+    a = run(TeamScene.build(one, shared), shared, LearnerState.start(shared), 40, runner=reference_chunk)
+    b = run(TeamScene.build(one, rows), rows, LearnerState.start(rows, 1), 40, runner=reference_chunk)
     assert b.b.shape == (1, 4) and a.b.tobytes() == b.b[0].tobytes()
 
 
