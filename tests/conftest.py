@@ -1,7 +1,9 @@
 """Shared fixtures for the test suite.
 
 matplotlib's backend is forced to ``Agg`` before anything can import pyplot,
-so plotting tests never need a display.
+so plotting tests never need a display. The terminal size a parallel worker is given
+(COLUMNS=80, LINES=24) is dropped before the CLI's consoles are made, so a test that
+sets COLUMNS for one command gets that width, as in a serial run.
 """
 
 from __future__ import annotations
@@ -9,6 +11,8 @@ from __future__ import annotations
 import os
 
 os.environ["MPLBACKEND"] = "Agg"
+os.environ.pop("COLUMNS", None)
+os.environ.pop("LINES", None)
 
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
