@@ -50,12 +50,13 @@ def assert_agree(team, exp, n, chunk=40):
     return ra
 
 
-@pytest.mark.parametrize("world", ["team_swap", "team_crossing", "team_circle"])
-def test_compiled_team_matches_the_reference_with_learning(world):
+# team_swap runs 48: its episode 41 is the first whose closest robot-robot approach is to a robot that has arrived
+@pytest.mark.parametrize(("world", "n"), [("team_swap", 48), ("team_crossing", 20), ("team_circle", 20)])
+def test_compiled_team_matches_the_reference_with_learning(world, n):
     exp = load_experiment("experiments/team.yaml").model_copy(deep=True)
     exp = parse(Experiment, {**exp.model_dump(mode="json"), "learning": {"epsilon": 1e-3, "seed": 3}}, "e")
     team = TeamScene.build(load_world(world), exp)
-    rows = assert_agree(team, exp, 20, chunk=8)  # three chunks, the last one short
+    rows = assert_agree(team, exp, n, chunk=8)  # several chunks, the last one short on 20
     assert any(r.pair_collided[: r.n].any() for r in rows)  # the comparison saw robot-robot collisions
     assert not np.array_equal(rows[-1].b_after[-1], rows[0].b_before[0])  # and learning moved b
 
