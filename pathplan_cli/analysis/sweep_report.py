@@ -252,7 +252,8 @@ def figures(out: Path, keys, recs, rows, curves, window: int) -> list[Path]:
                 ax.fill_between(x, a.min(axis=0), a.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
         ax.set_title(world, fontsize=10)
         ax.set_xlabel("episode")
-        ax.legend(fontsize=8)
+        if groups:  # a world none of whose runs has a curve yet has no legend
+            ax.legend(fontsize=8)
     axes[0].set_ylabel(f"mean R per {window:,} episodes")
     more = f" (first {MAX_PANELS} of {len(worlds)} worlds)" if len(worlds) > MAX_PANELS else ""
     fig.suptitle("Learning curves, band: min-max over seeds" + more)
