@@ -21,7 +21,9 @@ Deviations from the reference: those of :mod:`pathplan_cli.fast.step` and
 :mod:`pathplan_cli.fast.geometry` (rounding), ``<E_k> = (sum_v w E_k) / sum_v w``
 instead of ``(w / sum w) @ E``, and the segment check is skipped when the Lipschitz
 bound ``min(Dist(r), Dist(r')) - |v|/2`` proves the step can neither collide nor lower
-``d_min`` (that skip changes no result). Weights and eligibilities agree with the
+``d_min`` (that skip changes no result). When learning on the table, ``E_v`` is computed only for the
+candidates that lower bounds do not prove to lie beyond the cut (:mod:`pathplan_cli.fast.bounds`; that
+skip changes no result either). Weights and eligibilities agree with the
 reference within the tests' 1e-9 relative, and a sampled action can differ only when
 ``u * total`` falls within rounding of a cumulative-weight boundary; trajectories,
 collisions and arrivals agree exactly in the tests (``tests/test_kernels.py``,
@@ -42,6 +44,7 @@ import numpy as np
 from numba import njit
 
 from pathplan_cli import planar
+from pathplan_cli.fast.bounds import bounded_survivors
 from pathplan_cli.fast.geometry import segment_clearance
 from pathplan_cli.fast.learning import reward, update, weight_row
 from pathplan_cli.fast.step import (
@@ -86,6 +89,9 @@ def episodes(model, state, uniforms, fixed, out, work):
     )
     cvx, cvy, cix, ciy, nv = cand.vx, cand.vy, cand.ix, cand.iy, cand.nv
     col_vx, col_h, col_k0 = cand.col_vx, cand.col_h, cand.col_k0
+    col_q0, blk_c, blk_j, blk_n = cand.col_q0, cand.blk_c, cand.blk_j, cand.blk_n
+    blk_vx, blk_ya, blk_yb = cand.blk_vx, cand.blk_ya, cand.blk_yb
+    ec_lo, ec_hi, v_max, step = robots.ec_lo, robots.ec_hi, cand.v_max, cand.step
     W, H, poly_x, poly_y, poly_off, circles = (
         arena.W,
         arena.H,
@@ -95,7 +101,7 @@ def episodes(model, state, uniforms, fixed, out, work):
         arena.circles,
     )
     S, D_clsn, inter, worst = arena.max_steps, arena.D_clsn, arena.inter, arena.worst
-    Eg, Ec, Ev, surv, dE, wt, block_sums, exp_bits, exp_scale, Erep, Eatt = work
+    Eg, Ec, Ev, surv, dE, wt, block_sums, exp_bits, exp_scale, Erep, Eatt, lbound, run_k, run_n = work
     pos, vel, coll, r_pos, r_vel, r_coll = (
         out.positions,
         out.velocities,
@@ -108,6 +114,8 @@ def episodes(model, state, uniforms, fixed, out, work):
     counters = state.counters
     R, K, nt = len(tnx), cvx.shape[0], state.b.shape[1]
     has_rep, has_att = inter[0] > 0, inter[3] > 0
+    L_rr, D_rr = inter[1], inter[2]
+    rep_lo, rep_hi = min(D_rr, -L_rr * L_rr), max(D_rr, 0.0)  # E_rep: D_rr, or -min(gap, L_rr)^2
     per_cell = selector.nx * selector.ny > 1  # a step field: each weight row's eligibility summed per cell
     # the robots' state (allocated here, not passed in: the compiler then knows no output aliases it):
     # position r, its position p at the step's start, previous velocity, lattice point, goal distance,
@@ -186,35 +194,44 @@ def episodes(model, state, uniforms, fixed, out, work):
             for i in range(R):
                 if not active[i]:
                     continue
-                # choose: E_v of all K (Eq. 1-5, then the interaction columns, in the order of
-                # objective.energy), the argmin or the Boltzmann draw among the survivors (Eq. 7)
+                # choose: E_v (Eq. 1-5, then the interaction columns, in the order of objective.energy) of all K,
+                # or of those the bounds keep, the argmin or the Boltzmann draw among the survivors (Eq. 7)
                 q = weight_row(selector, i, rx[i], ry[i])  # b(r_t) of robot i (Sect. 4.3, section 13)
                 b0, b1, b2 = b[q, 0], b[q, 1], b[q, 2]
                 lo, nx, ny = tb[i], tnx[i], tny[i]
                 ix, iy = lx[i], ly[i]
                 fast = nv <= ix < nx - nv and nv <= iy < ny - nv
                 base = lo + (ix - nv) * ny + iy
-                if fast:
-                    energy_window(dg, ec, ny, base, dgr[i], pvx[i], pvy[i], b0, b1, b2, col_vx, col_h, col_k0, cvy,
-                                  Eg, Ec, Ev)  # fmt: skip
-                else:
-                    terms_slow(dg, ec, lo, nx, ny, ix, iy, rx[i], ry[i], goal[i, 0], goal[i, 1], D_clsn, dgr[i], pvx[i],
-                               pvy[i], b0, b1, b2, cix, ciy, cvx, cvy, Eg, Ec, Ev)  # fmt: skip
+                brep = b[q, 3] if has_rep else 0.0
+                batt = b[q, nt - 1] if has_att else 0.0
                 if has_rep or has_att:
-                    brep = b[q, 3] if has_rep else 0.0
-                    batt = b[q, nt - 1] if has_att else 0.0
                     interaction(i, rx[i], ry[i], px, py, rho, inter, cand, Erep, Eatt)
-                    for k in range(K):
-                        if has_rep:
-                            Ev[k] = Ev[k] + Erep[k] * brep
-                        if has_att:
-                            Ev[k] = Ev[k] + Eatt[k] * batt
-                mn = min_lanes(Ev)
-                if fixed_mode:
-                    chosen[i] = first_min(Ev, K, mn)  # policy.argmin
-                    stuck = stuck or chosen[i] < 0
-                    continue
-                n = survivors(Ev, K, mn, dcut, surv, dE)
+                if fast and not fixed_mode:  # only the blocks that may hold a survivor (fast.bounds)
+                    mn, n, _ = bounded_survivors(dg, ec, ny, base, col_vx, col_h, col_k0, cvy, col_q0, blk_c, blk_j,
+                                              blk_n, blk_vx, blk_ya, blk_yb, step, nv, v_max, goal[i, 0] - rx[i],
+                                              goal[i, 1] - ry[i], abs(rx[i]) + abs(ry[i]), dgr[i], pvx[i], pvy[i], b0,
+                                              b1, b2, ec_lo[i], ec_hi[i], rep_lo, rep_hi, Erep, brep, has_rep, Eatt,
+                                              batt, has_att, dcut, lbound, run_k, run_n, Eg, Ec, Ev, surv,
+                                              dE)  # fmt: skip
+                else:
+                    if fast:
+                        energy_window(dg, ec, ny, base, dgr[i], pvx[i], pvy[i], b0, b1, b2, col_vx, col_h, col_k0,
+                                      cvy, Eg, Ec, Ev)  # fmt: skip
+                    else:
+                        terms_slow(dg, ec, lo, nx, ny, ix, iy, rx[i], ry[i], goal[i, 0], goal[i, 1], D_clsn, dgr[i],
+                                   pvx[i], pvy[i], b0, b1, b2, cix, ciy, cvx, cvy, Eg, Ec, Ev)  # fmt: skip
+                    if has_rep or has_att:
+                        for k in range(K):
+                            if has_rep:
+                                Ev[k] = Ev[k] + Erep[k] * brep
+                            if has_att:
+                                Ev[k] = Ev[k] + Eatt[k] * batt
+                    mn = min_lanes(Ev)
+                    if fixed_mode:
+                        chosen[i] = first_min(Ev, K, mn)  # policy.argmin
+                        stuck = stuck or chosen[i] < 0
+                        continue
+                    n = survivors(Ev, K, mn, dcut, surv, dE)
                 nb = (n + 3) // 4
                 weights(dE, inv_T, 4 * nb, wt, exp_bits, exp_scale)  # Eq. (7), unnormalised
                 total, sg, ss, sc = sums(wt, surv, Eg, Ec, cvx, cvy, pvx[i], pvy[i], nb, block_sums)

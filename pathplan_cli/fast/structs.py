@@ -38,6 +38,8 @@ class Robots(NamedTuple):
     goal_radius: np.ndarray  # (R,)
     rho: np.ndarray  # (R,) robot radius
     dist_start: np.ndarray  # (R,) Dist(r_0)
+    ec_lo: np.ndarray  # (R,) the least and largest E_clsn of the table
+    ec_hi: np.ndarray
 
 
 class Candidates(NamedTuple):
@@ -53,6 +55,13 @@ class Candidates(NamedTuple):
     nv: int  # half-width of the window, in lattice steps
     step: float  # the lattice spacing s (world units)
     v_max: float  # the largest |v| (world units per step)
+    col_q0: np.ndarray  # (columns + 1,) column c's blocks (fast.bounds) are col_q0[c]..col_q0[c+1]-1;
+    blk_c: np.ndarray  # per block: its column, offset of its first candidate in the column, number of candidates,
+    blk_j: np.ndarray
+    blk_n: np.ndarray
+    blk_vx: np.ndarray  # vx, and vy of its first and last candidate
+    blk_ya: np.ndarray
+    blk_yb: np.ndarray
 
 
 class Arena(NamedTuple):
@@ -145,6 +154,9 @@ class Work(NamedTuple):
     exp_scale: np.ndarray  # ... and as float64 (a view of exp_bits)
     Erep: np.ndarray  # interaction columns of all K
     Eatt: np.ndarray
+    bound: np.ndarray  # (K,) a lower bound of E_v per block of candidates (fast.bounds)
+    run_k: np.ndarray  # (K,) runs of candidates evaluated (fast.bounds): first k, length
+    run_n: np.ndarray
 
     @classmethod
     def empty(cls, K: int) -> Work:
@@ -162,4 +174,7 @@ class Work(NamedTuple):
             exp_scale=exp_bits.view(np.float64),
             Erep=np.zeros(kp),
             Eatt=np.zeros(kp),
+            bound=np.zeros(kp),
+            run_k=np.zeros(kp, np.int64),
+            run_n=np.zeros(kp, np.int64),
         )

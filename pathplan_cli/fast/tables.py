@@ -38,6 +38,7 @@ from pathplan_cli.core.objective import Scene, collision_term
 from pathplan_cli.core.records import EpisodeBatch
 from pathplan_cli.core.team import TeamScene
 from pathplan_cli.errors import PathplanError
+from pathplan_cli.fast.bounds import blocks
 from pathplan_cli.fast.loop import episodes
 from pathplan_cli.fast.refusal import FastPathRefused, Reason, Refusal
 from pathplan_cli.fast.structs import (
@@ -182,6 +183,7 @@ class ChunkRunner:
             nv=self.nv,
             step=float(self.step),
             v_max=float(np.hypot(cand[:, 0], cand[:, 1]).max()),
+            **blocks(t0["col_h"], t0["col_k0"], cand[:, 0], cand[:, 1]),
         )
         rs = team.robots
         self.robots = Robots(
@@ -199,6 +201,8 @@ class ChunkRunner:
             goal_radius=np.array([s.goal_radius for s in rs], float),
             rho=np.array(team.radii, float),
             dist_start=np.array([float(s.geometry.dist(s.start[None])[0]) for s in rs], float),
+            ec_lo=np.array([t["ec"].min() for t in tabs], float),
+            ec_hi=np.array([t["ec"].max() for t in tabs], float),
         )
         geo = rs[0].geometry
         polys = geo.polygons
