@@ -16,7 +16,15 @@ import pytest
 from pathplan_cli import config, fast
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.fast import step
-from pathplan_cli.fast.bounds import bounded_survivors
+from pathplan_cli.fast.bounds import (
+    MARGIN,
+    block_bounds,
+    energy_at,
+    evaluate_runs,
+    least_block,
+    min_runs,
+    survivors_runs,
+)
 from pathplan_cli.fast.structs import Work
 
 REPO = Path(__file__).resolve().parent.parent
@@ -75,12 +83,33 @@ def test_skipped_candidates_cannot_survive(world):
         Ev, mn, n, surv, dE = _full(rb, c, base, dgr, pv, b, Erep, Eatt, has_rep, has_att, dcut)
 
         wk = Work.empty(K)
-        mb, nb, nr = bounded_survivors(
-            rb.goal_dist, rb.E_clsn, ny, base, c.col_vx, c.col_h, c.col_k0, c.vy, c.col_q0, c.blk_c, c.blk_j, c.blk_n,
-            c.blk_vx, c.blk_ya, c.blk_yb, s, nv, c.v_max, scene.goal[0] - rx, scene.goal[1] - ry, abs(rx) + abs(ry),
-            dgr, pv[0], pv[1], b[0], b[1], b[2], float(rb.ec_lo[0]), float(rb.ec_hi[0]), rep_lo, rep_hi, Erep, b[3],
-            has_rep, Eatt, b[4], has_att, dcut, wk.bound, wk.run_k, wk.run_n, wk.Eg, wk.Ec, wk.Ev, wk.surv, wk.dE,
-        )  # fmt: skip
+        ux, uy = scene.goal[0] - rx, scene.goal[1] - ry
+        ec_lo, ec_hi = float(rb.E_clsn.min()), float(rb.E_clsn.max())
+        rest = min(b[2] * ec_lo, b[2] * ec_hi)  # the least b E of the terms bounded over the table
+        if has_rep:
+            rest += min(b[3] * rep_lo, b[3] * rep_hi)
+        if has_att and b[4] < 0:
+            rest = -np.inf
+        block_bounds(c.blk_vx, c.blk_ya, c.blk_yb, ux, uy, dgr, pv[0], pv[1], b[0], b[1], rest, wk.bound)
+        for q in range(len(c.blk_j)):  # each block's bound is below each of its candidates' E_v
+            k0 = c.col_k0[c.blk_c[q]] + c.blk_j[q]
+            assert wk.bound[q] <= Ev[k0 : k0 + c.blk_n[q]].min() + 1e-9 * (1 + np.abs(Ev).max())
+        args = (Erep, b[3], has_rep, Eatt, b[4], has_att)
+        mup = energy_at(rb.goal_dist, rb.E_clsn, ny, base, c.col_vx, c.col_h, c.col_k0, c.vy, s, nv, pv[0], pv[1],
+                        dgr, pv[0], pv[1], b[0], b[1], b[2], *args)  # fmt: skip
+        if not np.isfinite(mup):
+            mup = least_block(rb.goal_dist, rb.E_clsn, ny, base, c.col_vx, c.col_h, c.col_k0, c.vy, c.blk_c, c.blk_j,
+                              c.blk_n, dgr, pv[0], pv[1], b[0], b[1], b[2], wk.bound, *args)  # fmt: skip
+        assert mup >= mn
+        mag = abs(b[0]) * (dgr + c.v_max + abs(ux) + abs(uy) + abs(rx) + abs(ry)) ** 2
+        mag += abs(b[1]) * (c.v_max + abs(pv[0]) + abs(pv[1])) ** 2 + abs(b[2]) * max(-ec_lo, ec_hi) + dcut
+        mag += abs(b[3]) * D_RR if has_rep else 0.0
+        thr = mup + dcut + MARGIN * (mag + abs(mup))  # the loop's threshold
+        nr = evaluate_runs(rb.goal_dist, rb.E_clsn, ny, base, c.col_vx, c.col_h, c.col_k0, c.vy, c.col_q0, c.blk_j,
+                           c.blk_n, dgr, pv[0], pv[1], b[0], b[1], b[2], wk.bound, thr, *args, wk.Eg, wk.Ec, wk.Ev,
+                           wk.run_k, wk.run_n)  # fmt: skip
+        mb = min_runs(wk.Ev, wk.run_k, wk.run_n, nr)
+        nb = survivors_runs(wk.run_k, wk.run_n, nr, wk.Ev, mb, dcut, wk.surv, wk.dE)
         done = np.zeros(K, bool)
         for r in range(nr):
             done[wk.run_k[r] : wk.run_k[r] + wk.run_n[r]] = True

@@ -44,7 +44,15 @@ import numpy as np
 from numba import njit
 
 from pathplan_cli import planar
-from pathplan_cli.fast.bounds import bounded_survivors
+from pathplan_cli.fast.bounds import (
+    MARGIN,
+    block_bounds,
+    energy_at,
+    evaluate_runs,
+    least_block,
+    min_runs,
+    survivors_runs,
+)
 from pathplan_cli.fast.geometry import segment_clearance
 from pathplan_cli.fast.learning import reward, update, weight_row
 from pathplan_cli.fast.step import (
@@ -207,12 +215,33 @@ def episodes(model, state, uniforms, fixed, out, work):
                 if has_rep or has_att:
                     interaction(i, rx[i], ry[i], px, py, rho, inter, cand, Erep, Eatt)
                 if fast and not fixed_mode:  # only the blocks that may hold a survivor (fast.bounds)
-                    mn, n, _ = bounded_survivors(dg, ec, ny, base, col_vx, col_h, col_k0, cvy, col_q0, blk_c, blk_j,
-                                              blk_n, blk_vx, blk_ya, blk_yb, step, nv, v_max, goal[i, 0] - rx[i],
-                                              goal[i, 1] - ry[i], abs(rx[i]) + abs(ry[i]), dgr[i], pvx[i], pvy[i], b0,
-                                              b1, b2, ec_lo[i], ec_hi[i], rep_lo, rep_hi, Erep, brep, has_rep, Eatt,
-                                              batt, has_att, dcut, lbound, run_k, run_n, Eg, Ec, Ev, surv,
-                                              dE)  # fmt: skip
+                    ux, uy = goal[i, 0] - rx[i], goal[i, 1] - ry[i]
+                    rest = b2 * ec_lo[i] if b2 >= 0.0 else b2 * ec_hi[i]  # the other terms' least b E over the table
+                    mag = abs(b2) * max(abs(ec_lo[i]), abs(ec_hi[i]))  # and the terms' magnitudes, for the margin
+                    if has_rep:
+                        rest += brep * rep_lo if brep >= 0.0 else brep * rep_hi
+                        mag += abs(brep) * max(abs(rep_lo), abs(rep_hi))
+                    if has_att and batt < 0.0:
+                        rest = -np.inf  # E_att has no upper bound: evaluate everything
+                    block_bounds(blk_vx, blk_ya, blk_yb, ux, uy, dgr[i], pvx[i], pvy[i], b0, b1, rest, lbound)
+                    gr = dgr[i] + v_max + abs(ux) + abs(uy) + abs(rx[i]) + abs(ry[i])
+                    sv = v_max + abs(pvx[i]) + abs(pvy[i])
+                    mag += abs(b0) * gr * gr + abs(b1) * sv * sv + dcut
+                    # an upper bound of min E_v: E_v of v_prev where it is a candidate, else of the best-bounded block
+                    mup = energy_at(dg, ec, ny, base, col_vx, col_h, col_k0, cvy, step, nv, pvx[i], pvy[i], dgr[i], pvx[i],
+                                    pvy[i], b0, b1, b2, Erep, brep, has_rep, Eatt, batt, has_att)  # fmt: skip
+                    if not math.isfinite(mup):
+                        mup = least_block(dg, ec, ny, base, col_vx, col_h, col_k0, cvy, blk_c, blk_j, blk_n, dgr[i],
+                                          pvx[i], pvy[i], b0, b1, b2, lbound, Erep, brep, has_rep, Eatt, batt,
+                                          has_att)  # fmt: skip
+                    thr = mup + dcut + MARGIN * (mag + abs(mup))
+                    if not (math.isfinite(mup) and thr < np.inf):
+                        thr = np.inf  # every block is evaluated
+                    nr = evaluate_runs(dg, ec, ny, base, col_vx, col_h, col_k0, cvy, col_q0, blk_j, blk_n, dgr[i],
+                                       pvx[i], pvy[i], b0, b1, b2, lbound, thr, Erep, brep, has_rep, Eatt, batt, has_att,
+                                       Eg, Ec, Ev, run_k, run_n)  # fmt: skip
+                    mn = min_runs(Ev, run_k, run_n, nr)
+                    n = survivors_runs(run_k, run_n, nr, Ev, mn, dcut, surv, dE)
                 else:
                     if fast:
                         energy_window(dg, ec, ny, base, dgr[i], pvx[i], pvy[i], b0, b1, b2, col_vx, col_h, col_k0,
