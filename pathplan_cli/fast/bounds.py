@@ -207,3 +207,12 @@ def energy_at(dg_tab, ec_tab, ny, base, col_vx, col_h, col_k0, cvy, step, nv, vx
     if has_att:
         e = e + Eatt[k] * batt
     return e
+
+
+@njit(cache=True, nogil=True)
+def passing(bound, nblk, thr):
+    """How many of the ``nblk`` blocks :func:`evaluate_runs` would take at ``thr`` (NaN bounds count)."""
+    n = 0
+    for q in range(nblk):
+        n += not (bound[q] > thr)
+    return n

@@ -51,6 +51,7 @@ from pathplan_cli.fast.bounds import (
     evaluate_runs,
     least_block,
     min_runs,
+    passing,
     survivors_runs,
 )
 from pathplan_cli.fast.geometry import segment_clearance
@@ -214,6 +215,7 @@ def episodes(model, state, uniforms, fixed, out, work):
                 batt = b[q, nt - 1] if has_att else 0.0
                 if has_rep or has_att:
                     interaction(i, rx[i], ry[i], px, py, rho, inter, cand, Erep, Eatt)
+                bounded = False
                 if fast and not fixed_mode:  # only the blocks that may hold a survivor (fast.bounds)
                     ux, uy = goal[i, 0] - rx[i], goal[i, 1] - ry[i]
                     rest = b2 * ec_lo[i] if b2 >= 0.0 else b2 * ec_hi[i]  # the other terms' least b E over the table
@@ -237,6 +239,9 @@ def episodes(model, state, uniforms, fixed, out, work):
                     thr = mup + dcut + MARGIN * (mag + abs(mup))
                     if not (math.isfinite(mup) and thr < np.inf):
                         thr = np.inf  # every block is evaluated
+                    # when most blocks may hold a survivor, the full pass (its loops are faster) is cheaper
+                    bounded = 4 * passing(lbound, len(blk_j), thr) <= 3 * len(blk_j)
+                if bounded:
                     nr = evaluate_runs(dg, ec, ny, base, col_vx, col_h, col_k0, cvy, col_q0, blk_j, blk_n, dgr[i],
                                        pvx[i], pvy[i], b0, b1, b2, lbound, thr, Erep, brep, has_rep, Eatt, batt, has_att,
                                        Eg, Ec, Ev, run_k, run_n)  # fmt: skip
