@@ -10,14 +10,17 @@ gives each block a lower bound of its ``E_v`` from the terms' ranges over the bl
 * ``E_clsn`` and the interaction columns: their ranges over the whole table (``[-L^2, D_clsn]``,
   ``[-L_rr^2, D_rr]``, ``E_att >= 0``);
 
-each term's weight picks the end (so negative and zero weights hold). :func:`evaluate_blocks` then
-computes ``E_v`` of the block with the least bound, and of every other block whose bound is not
-above the running minimum + ``EXP_CUT * T`` + a margin for rounding (1e-9 of the terms' magnitudes,
-against rounding of ~1e-16). A block skipped so has every ``E_v`` above ``min E_v + EXP_CUT * T``:
-no survivor, and not the minimum. So the minimum, the survivors in ascending ``k``, their ``E_v``
-and all that follows are those of the full evaluation, bit for bit (``E_v`` of an evaluated
-candidate is formed by the same arithmetic as :func:`~pathplan_cli.fast.step.energy_window`).
-A bound that is NaN, or a threshold that is not finite, evaluates.
+each term's weight picks the end (so negative and zero weights hold). The threshold is an upper
+bound of ``min E_v`` (:func:`energy_at` ``v_prev``, or :func:`least_block`) + ``EXP_CUT * T`` + a
+margin for rounding (1e-9 of the terms' magnitudes, against rounding of ~1e-16);
+:func:`evaluate_runs` computes ``E_v`` of each column from its first to its last block whose bound
+is not above it. A block skipped so has every ``E_v`` above ``min E_v + EXP_CUT * T``: no survivor,
+and not the minimum. So the minimum (:func:`min_runs`), the survivors in ascending ``k``
+(:func:`survivors_runs`), their ``E_v`` and all that follows are those of the full evaluation, bit
+for bit (``E_v`` of an evaluated candidate is formed by the arithmetic of
+:func:`~pathplan_cli.fast.step.energy_window`). A NaN bound, or a threshold that is not finite,
+evaluates. The loop (``fast.loop``) takes the full pass instead when more than 3/4 of the blocks
+pass (:func:`passing`).
 """
 
 from __future__ import annotations
