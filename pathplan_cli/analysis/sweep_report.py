@@ -310,3 +310,16 @@ def _final_R(keys, recs, rows, worlds: list[str], window: int):
         dots = f"dots: runs of all {len(worlds)} worlds"
     fig.suptitle(f"Final R against each swept key\n({dots}; bar: mean over the runs)", fontsize=11)
     return fig
+
+
+def finished_rows(out: Path) -> list[dict[str, str]]:
+    """The rows of the finished sweep's ``summary.csv`` in ``out``; refused unless every run is done."""
+    try:
+        with open(out / "summary.csv", newline="", encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as err:
+        raise PathplanError(f"{out}: no summary.csv of a finished sweep ({err.strerror or err})") from None
+    bad = [r["name"] for r in rows if r.get("status") != "done"]
+    if bad or not rows:
+        raise PathplanError(f"{out}: runs not finished: {', '.join(bad) or 'none run'}; run the sweep again first")
+    return rows

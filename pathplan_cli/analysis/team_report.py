@@ -8,11 +8,11 @@ the learning curve from the log; then the Markdown tables (mean ± sd over seeds
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 
+from pathplan_cli.analysis.sweep_report import finished_rows
 from pathplan_cli.errors import PathplanError
 
 EVAL_SEED = 1000
@@ -33,14 +33,7 @@ CLASSES = ("success", "arrive, robot-robot hit", "arrive, obstacle hit", "not al
 
 def run_dirs(out: Path) -> list[Path]:
     """The run directories of the finished sweep in ``out``, in its order."""
-    try:
-        with open(out / "summary.csv", newline="", encoding="utf-8") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as err:
-        raise PathplanError(f"{out}: no summary.csv of a finished sweep ({err.strerror or err})") from None
-    bad = [r["name"] for r in rows if r.get("status") != "done"]
-    if bad or not rows:
-        raise PathplanError(f"{out}: runs not finished: {', '.join(bad) or 'none run'}; run the sweep again first")
+    rows = finished_rows(out)
     return [Path(r["run_dir"]) if Path(r["run_dir"]).is_dir() else out / r["name"] for r in rows]
 
 

@@ -6,12 +6,12 @@ mean R in four early windows; and the study's figures. Nothing is printed.
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
 
+from pathplan_cli.analysis.sweep_report import finished_rows
 from pathplan_cli.errors import PathplanError
 
 WINDOW = 10_000
@@ -34,14 +34,7 @@ def _inputs(run_dir: Path):
 def groups(out: Path) -> dict[tuple[str, str], list[Path]]:
     """The runs of the sweep in ``out`` (its ``summary.csv``), by (world, field) in the sweep's order,
     by seed within a group; every run must be done."""
-    try:
-        with open(out / "summary.csv", newline="", encoding="utf-8") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as err:
-        raise PathplanError(f"{out}: no summary.csv of a finished sweep ({err.strerror or err})") from None
-    bad = [r["name"] for r in rows if r.get("status") != "done"]
-    if bad or not rows:
-        raise PathplanError(f"{out}: runs not finished: {', '.join(bad) or 'none run'}; run the sweep again first")
+    rows = finished_rows(out)
     found: dict[tuple[str, str], list[tuple[int, Path]]] = {}
     for r in rows:
         d = Path(r["run_dir"]) if Path(r["run_dir"]).is_dir() else out / r["name"]
