@@ -197,3 +197,26 @@ def test_a_team_sweep_scores_every_run_as_evaluate_does(tmp_path):
         assert float(row["gain"]) == pytest.approx(float(row["R_last"]) - float(row["R_before"]), abs=1e-5)
     md = (out / "summary.md").read_text()
     assert "## Teams" in md and md.count("| team_swap |") == 4  # two settings, in both tables
+
+
+def test_a_run_whose_worker_died_inside_create_run_is_made_again_and_other_inputs_are_kept(spec, tmp_path, reference):
+    """A worker killed between a run's inputs and its first checkpoint left world.yaml and
+    experiment.yaml only: the rerun makes the run again (the same bytes) instead of failing
+    with "no checkpoint.json"; a directory holding other inputs is still refused."""
+    from pathplan_cli.runs import rundir
+
+    sw = load_sweep(spec)
+    out = tmp_path / "out"
+    cut = out / sw.points[1].name
+    cut.mkdir(parents=True)
+    rundir.save_inputs(cut, sw.points[1].world, sw.points[1].experiment)  # as create_run does first
+    res = run_sweep(sw, out, InProcess(), plots=False)
+    assert [r.status for r in res.runs] == ["done"] * 4, [r.error for r in res.runs]
+    assert weights(out) == reference
+
+    other = tmp_path / "other"
+    other.mkdir()
+    rundir.save_inputs(other, sw.points[0].world, sw.points[0].experiment)
+    with pytest.raises(Exception, match="no checkpoint.json"):
+        training.create_run(sw.points[1].world, sw.points[1].experiment, other)  # not its inputs: refused
+    assert not (other / "checkpoint.json").exists()

@@ -118,7 +118,7 @@ def run_job(job: tuple, report: Callable[[int, int], None], stop: Callable[[], b
     unless an earlier sweep made it."""
     run_dir, before_episodes, world, experiment, est = Path(job[0]), *job[1:]
     try:
-        if not (run_dir / "experiment.yaml").exists():
+        if not (run_dir / "checkpoint.json").exists():  # not begun, or its worker died inside create_run
             if stop():  # the sweep was stopped before this run began: leave no directory for it
                 return {"status": "interrupted", "episodes": None, "error": ""}
             training.create_run(world, experiment, run_dir)

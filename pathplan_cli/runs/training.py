@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from pathplan_cli.config import Experiment, World
+from pathplan_cli.config import Experiment, World, dump
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.team import build_scene
 from pathplan_cli.errors import PathplanError
@@ -96,16 +96,31 @@ def create_run(world: World, experiment: Experiment, out_dir: Path | None = None
         run_dir = rundir.new_run_dir(root, world)
     else:
         run_dir = out_dir
-        outputs.check_new_run_dir(run_dir)
+        if not _cut_short(run_dir, world, experiment):
+            outputs.check_new_run_dir(run_dir)
         outputs.make_run_dir(run_dir)  # a no-op if the caller made it already
     with run_lock(run_dir):
-        outputs.check_new_run_dir(run_dir)  # again under the lock: another process may have won
+        if not _cut_short(run_dir, world, experiment):
+            outputs.check_new_run_dir(run_dir)  # again under the lock: another process may have won
         rundir.save_inputs(run_dir, world, experiment)
         # A checkpoint at episode 0, so a run killed before its first periodic one can be resumed.
         state = LearnerState.start(experiment, len(world.team))
         totals = {"initial": list(experiment.objective.initial_weights()), "wall_seconds": 0.0, "collision_episodes": 0}
         rundir.save_checkpoint(run_dir, state, ckpt.record(run_dir), totals)
     return run_dir
+
+
+def _cut_short(run_dir: Path, world: World, experiment: Experiment) -> bool:
+    """Whether ``run_dir`` holds only what :func:`create_run` writes before its checkpoint, for these
+    inputs: a process killed in between (a sweep's worker) left it, and writing it again loses nothing."""
+    from pathplan_cli.runs import outputs
+
+    found = outputs.run_files(run_dir)
+    texts = {"world.yaml": dump(world), "experiment.yaml": dump(experiment)}
+    try:
+        return bool(found) and all(n in texts and (run_dir / n).read_text(encoding="utf-8") == texts[n] for n in found)
+    except OSError:
+        return False
 
 
 def preflight(
