@@ -12,7 +12,6 @@ once for the module and ended after it (tests/ray_cluster.py).
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -20,6 +19,7 @@ from pathlib import Path
 import executor_jobs as jobs
 import pytest
 from runs_helpers import invoke, refused
+from test_sweep import SPEC, weights
 from test_sweep_spec import write_spec
 
 from pathplan_cli.config import load_sweep
@@ -27,22 +27,8 @@ from pathplan_cli.runs import executors, training
 from pathplan_cli.runs.executors import InProcess, LocalPool, RayExecutor, ray_available
 from pathplan_cli.runs.sweep import run_sweep
 
-SPEC = """
-name: t
-worlds: ["worlds/*.yaml"]
-episodes: 3000
-window: 500
-grid:
-  learning.seed: [0, 1]
-"""
 KINDS = ["inprocess", "pool", "ray", "cluster"]
 NO_RAY = "Ray is not installed (pip install 'pathplan[ray]'; CI installs it)"
-
-
-def weights(out: Path) -> dict[str, list[float]]:
-    return {
-        str(f.parent.relative_to(out)): json.loads(f.read_text())["final"] for f in sorted(out.glob("*/*/weights.json"))
-    }
 
 
 @pytest.fixture(scope="module")
