@@ -173,6 +173,65 @@ def team_outcomes(
     out.print(tr.outcomes(recs, n_eval, b3 or []), highlight=False, markup=False, soft_wrap=True)
 
 
+def team_study(
+    sweep_dirs: Annotated[
+        list[Path], typer.Argument(help="Outputs of `pathplan sweep` of team worlds (experiments/sweeps/team-*.yaml).")
+    ],
+    tunes: Annotated[
+        list[Path] | None, typer.Option("--tunes", help="A folder of finished `pathplan tune` runs (repeat).")
+    ] = None,
+    n_eval: EvalOpt = 1000,
+    json_out: Annotated[Path | None, typer.Option("--json", help="Every row (world, configuration, seed).")] = None,
+    doc: Annotated[Path | None, typer.Option("--doc", help="Markdown file whose markers get the tables.")] = None,
+    marker: Annotated[
+        str, typer.Option("--marker", help="The markers' name: <!-- NAME:begin --> ... end.")
+    ] = "team-study",
+    figure: Annotated[Path | None, typer.Option("--figure", help="Success and contacts per configuration.")] = None,
+    force: ForceOpt = False,
+) -> None:
+    """Every configuration x world of a team study (docs/multi-robot.md, "The study"): success, contacts,
+    makespan and minimum distance over --eval stochastic episodes per seed, mean ± sd over seeds."""
+    from pathplan_cli.analysis import report as rp
+    from pathplan_cli.analysis import team_report as tr
+    from pathplan_cli.analysis import team_study as ts
+
+    dirs = [d for s in sweep_dirs for d in tr.run_dirs(_sweep_dir(s))]
+    for t in tunes or []:
+        if not ts.tune_dirs(t):
+            raise PathplanError(f"--tunes {t}: no finished tune in it (a folder with tune.json and result.json)")
+    if doc is not None:
+        if not doc.is_file():
+            raise PathplanError(f"--doc {doc}: no such file")
+        if not rp.replace_block(doc.read_text(), marker, "")[1]:
+            raise PathplanError(f"--doc {doc}: no <!-- {marker}:begin --> ... <!-- {marker}:end --> markers")
+        if not force:
+            raise PathplanError(f"--doc {doc}: would be rewritten between its markers (pass --force)")
+    _targets([p for p in (json_out, figure) if p is not None], "--json/--figure", force)
+    results = []
+    for d in dirs:
+        results.append(tr.score(d, n_eval, window=10**9))
+        err.print(f"scored {d}", highlight=False)
+    rows = ts.learned_rows(results)
+    for t in tunes or []:
+        rows += ts.tune_rows(t, n_eval)
+        err.print(f"scored the tunes in {t}", highlight=False)
+    header = (
+        f"Each metric over {n_eval:,} stochastic episodes (T as learned) per seed, evaluation seed 1000 + seed; "
+        f"mean ± sd over seeds; goal: success ≥ 95 % and robot-robot contacts ≤ 1 % on every seed. "
+        f"`pathplan report team-study {' '.join(str(s) for s in sweep_dirs)}"
+        + "".join(f" --tunes {t}" for t in tunes or [])
+        + f" --eval {n_eval}`.\n\n"
+    )
+    text = header + ts.table(rows)
+    out.print(text, highlight=False, markup=False, soft_wrap=True)
+    if json_out is not None:
+        _write(json_out, json.dumps(rows, indent=1))
+    if figure is not None:
+        out.print(f"wrote {ts.figure(rows, figure)}", highlight=False)
+    if doc is not None:
+        _write(doc, rp.replace_block(doc.read_text(), marker, text)[0])
+
+
 def tuning(
     spec: Annotated[Path, typer.Argument(help="A study of tunes (experiments/sweeps/tuning.yaml).")],
     out_dir: Annotated[Path, typer.Option("--out", "-o", help="The study's tunes.")] = Path("runs/tune-comparison"),
@@ -245,5 +304,6 @@ def group(wrap: Callable[[Callable], Callable]) -> typer.Typer:
     app.command("weight-field")(wrap(weight_field))
     app.command("team")(wrap(team))
     app.command("team-outcomes")(wrap(team_outcomes))
+    app.command("team-study")(wrap(team_study))
     app.command("tuning")(wrap(tuning))
     return app

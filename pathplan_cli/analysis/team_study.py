@@ -1,0 +1,200 @@
+"""The team study of docs/multi-robot.md: every configuration of the planner, and ORCA, on each world.
+
+One *row* per (world, configuration, seed): the team's metrics (``learn.team_metrics``) over
+``n_eval`` stochastic episodes with evaluation seed ``EVAL_SEED + seed``, from
+
+* learned runs (finished sweeps, :func:`pathplan_cli.analysis.team_report.score`): the learned
+  weights as the configuration the run's experiment names, and the initial weights as "untuned";
+* tunes (``pathplan tune`` directories): the returned weights, as "tuned by <method>";
+* ORCA evaluations: their records as they are.
+
+:func:`table` is one Markdown table per world, :func:`figure` one panel per world. Nothing is printed.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pathplan_cli.analysis.team_report import EVAL_SEED
+from pathplan_cli.errors import PathplanError
+
+COLUMNS = [
+    ("success_rate", "success"),
+    ("robot_robot_collision_rate", "robot-robot contacts"),
+    ("robot_obstacle_collision_rate", "robot-obstacle contacts"),
+    ("makespan", "makespan"),
+    ("min_inter_robot_distance", "min distance"),
+]
+GOAL = {"success_rate": 0.95, "robot_robot_collision_rate": 0.01}
+"""Issue 22's goal: success >= 0.95 and robot-robot contacts <= 1 % of episodes."""
+
+
+def label(exp) -> str:
+    """The configuration an experiment is: the paper's rule, or its variants by name."""
+    rep = dict(exp.objective.interaction_terms()).get("rep")
+    parts = []
+    if exp.reward.team == "goal":
+        parts.append("team-goal reward")
+    if rep is not None and getattr(rep, "predict", False):
+        parts.append("predictive repulsion")
+    if rep is None:
+        parts.append("no repulsion")
+    if exp.objective.weight_field is not None and exp.objective.weight_field.kind == "robot":
+        parts.append("per-robot weights")
+    if exp.learning.clip_weights:
+        parts.append("clipped")
+    return ", ".join(parts) if parts else "the paper's rule"
+
+
+def learned_rows(results: list[dict]) -> list[dict]:
+    """Rows of the learned runs (records of ``team_report.score``), and "untuned" rows from their initial
+    weights: one per term matrix (with or without the predictive repulsion; the reward and clipping
+    do not change what fixed weights do), from the first run that has it."""
+    from pathplan_cli import config
+
+    rows, seen = [], set()
+    for r in results:
+        exp = config.load_experiment(Path(r["run_dir"]) / "experiment.yaml")
+        common = {"world": r["world"], "seed": r["seed"]}
+        terms = "predictive repulsion" if "predictive repulsion" in label(exp) else "the paper's terms"
+        if (r["world"], terms, r["seed"]) not in seen:
+            seen.add((r["world"], terms, r["seed"]))
+            rows.append({**common, "config": f"untuned: {terms}", "metrics": r["before"], "episodes": 0})
+        rows.append(
+            {
+                **common,
+                "config": f"learned: {label(exp)}",
+                "metrics": r["after"],
+                "episodes": r["episodes"],
+                "weights": r["b_learned"],
+            }
+        )
+    return rows
+
+
+def tune_dirs(root: Path) -> list[Path]:
+    """Every finished tune under ``root`` (a directory with ``tune.json`` and ``result.json``), sorted."""
+    return sorted(p.parent for p in root.rglob("result.json") if (p.parent / "tune.json").is_file())
+
+
+def tune_rows(root: Path, n_eval: int) -> list[dict]:
+    """Rows of the tunes under ``root``: each tune's returned weights on each of its worlds."""
+    from pathplan_cli import config
+    from pathplan_cli.core.team import TeamScene, is_team
+    from pathplan_cli.learn.runner import runner_for
+    from pathplan_cli.learn.team_metrics import team_summary
+
+    rows = []
+    for d in tune_dirs(root):
+        res = json.loads((d / "result.json").read_text())
+        exp = config.load_experiment(d / "experiment.yaml")
+        for wf in sorted((d / "worlds").glob("*.yaml")):
+            world = config.load_world(wf)
+            if not is_team(world, exp):
+                raise PathplanError(f"{d}: a tune of one robot ({world.name}), not of a team")
+            team = TeamScene.build(world, exp)
+            runner, _ = runner_for(team, exp)
+            b = np.asarray(res["weights"], float)
+            m = team_summary(team, exp, b, n_eval, EVAL_SEED + int(res["seed"]), runner)
+            rows.append(
+                {
+                    "world": world.name,
+                    "config": f"tuned by {res['method']}: {label(exp)}",
+                    "seed": int(res["seed"]),
+                    "episodes": int(res["used"]),
+                    "metrics": m,
+                    "weights": b.tolist(),
+                }
+            )
+    return rows
+
+
+def _cell(values: list, pct: bool = False) -> str:
+    v = [x for x in values if x is not None]
+    if not v:
+        return "-"
+    f = (lambda x: f"{100 * x:.1f} %") if pct else (lambda x: f"{x:.2f}")
+    s = f(np.mean(v)) + (f" ± {f(np.std(v, ddof=1))}" if len(v) > 1 else "")
+    return s + (f" ({len(v)} of {len(values)} seeds)" if len(v) < len(values) else "")
+
+
+def meets_goal(rows: list[dict]) -> bool:
+    """Every seed's success >= 0.95 and robot-robot contacts <= 1 %."""
+    return all(
+        r["metrics"]["success_rate"] >= GOAL["success_rate"]
+        and r["metrics"]["robot_robot_collision_rate"] <= GOAL["robot_robot_collision_rate"]
+        for r in rows
+    )
+
+
+def groups(rows: list[dict]) -> dict[tuple[str, str], list[dict]]:
+    """Rows by (world, configuration), in the order first seen, each sorted by seed."""
+    out: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        out.setdefault((r["world"], r["config"]), []).append(r)
+    return {k: sorted(v, key=lambda r: r["seed"]) for k, v in out.items()}
+
+
+def table(rows: list[dict]) -> str:
+    """One Markdown table per world: a line per configuration, each metric mean ± sd over seeds, and
+    whether every seed meets :data:`GOAL`."""
+    g = groups(rows)
+    lines = []
+    for world in dict.fromkeys(w for w, _ in g):
+        lines += [
+            f"**{world}**\n",
+            "| configuration | seeds | episodes | " + " | ".join(c for _, c in COLUMNS) + " | goal met |",
+            "| --- | --- | --- |" + " --- |" * len(COLUMNS) + " --- |",
+        ]
+        for (w, config), rs in g.items():
+            if w != world:
+                continue
+            cells = [_cell([r["metrics"][k] for r in rs], pct=k.endswith("rate")) for k, _ in COLUMNS]
+            seeds = ", ".join(str(r["seed"]) for r in rs)
+            episodes = f"{max(r['episodes'] for r in rs):,}"
+            goal = "yes" if meets_goal(rs) else "no"
+            lines.append(f"| {config} | {seeds} | {episodes} | " + " | ".join(cells) + f" | {goal} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def figure(rows: list[dict], png: Path, title: str = "") -> Path:
+    """Success and robot-robot contact rate of each configuration, a panel per world: bars are the
+    mean over seeds, dots the seeds; the goal's lines dashed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = groups(rows)
+    worlds = list(dict.fromkeys(w for w, _ in g))
+    configs = list(dict.fromkeys(c for _, c in g))
+    fig, axes = plt.subplots(1, len(worlds), figsize=(4.2 * len(worlds), 0.45 * len(configs) + 1.6), squeeze=False)
+    y = np.arange(len(configs))
+    for ax, world in zip(axes[0], worlds, strict=True):
+        for key, color, dy in (("success_rate", "C2", -0.2), ("robot_robot_collision_rate", "C3", 0.2)):
+            means = [
+                np.mean([r["metrics"][key] for r in g[(world, c)]]) if (world, c) in g else np.nan for c in configs
+            ]
+            ax.barh(y + dy, means, height=0.4, color=color, alpha=0.6, label=dict(COLUMNS)[key])
+            for i, c in enumerate(configs):
+                for r in g.get((world, c), []):
+                    ax.plot(r["metrics"][key], i + dy, "k.", ms=3)
+        ax.axvline(GOAL["success_rate"], color="C2", ls="--", lw=0.8)
+        ax.axvline(GOAL["robot_robot_collision_rate"], color="C3", ls="--", lw=0.8)
+        ax.set_xlim(0, 1)
+        ax.set_title(world)
+        ax.set_yticks(y, configs if ax is axes[0][0] else [""] * len(configs), fontsize=8)
+        ax.invert_yaxis()
+        ax.set_xlabel("rate over evaluation episodes")
+    axes[0][0].legend(loc="lower right", fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png
