@@ -113,8 +113,8 @@ def test_the_repulsion_visits_only_the_robots_within_reach_and_equals_the_refere
         px, py = rng.integers(0, 80, R).astype(float), rng.integers(0, 80, R).astype(float)
         rho = rng.choice([0.0, 0.5, 1.0], R)
         for att in (False, True):
-            inter = np.array([1.0, L_rr, D_rr, float(att), 4.0])
-            n = step.interaction(0, px[0], py[0], px, py, rho, inter, cand, Erep, Eatt)
+            inter = np.array([1.0, L_rr, D_rr, float(att), 4.0, 0.0])
+            n = step.interaction(0, px[0], py[0], px, py, np.zeros(R), np.zeros(R), rho, inter, cand, Erep, Eatt)
             nxt = np.stack([px[0] + cvx, py[0] + cvy], axis=1)
             others = np.stack([px[1:], py[1:]], axis=1)
             np.testing.assert_array_equal(Erep, repulsion_term(nxt, others, rho[0] + rho[1:], L_rr, D_rr))

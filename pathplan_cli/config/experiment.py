@@ -55,6 +55,9 @@ class Repulsion(_Strict):
     """Range [world units]: ``-g^2`` for a gap ``g`` between the discs within it, ``-L_rr^2`` beyond."""
     D_rr: Annotated[float, Field(ge=0, le=lim.MAX_CONSTANT, **_num)] = 100_000.0
     """The term where two discs touch or overlap (``g <= 0``) [world units^2]."""
+    predict: bool = False
+    """A variant, not in the paper: the gap is the closest approach during the step against where each other
+    robot will be if it keeps its last velocity (0 once arrived), not the distance to where it is."""
 
 
 class Attraction(_Strict):

@@ -5,7 +5,10 @@ other robots' positions ``p_j`` at time ``t`` (``docs/model.md``, section 13):
 
 * repulsion, shaped like ``E_clsn`` (Eq. 5): with the gap ``g(v) = min_j (|r' - p_j| - rho_i - rho_j)``
   between the discs, ``D_rr`` where ``g <= 0``, ``-g^2`` within ``L_rr``, ``-L_rr^2`` beyond;
-* attraction: ``sum_j max(0, |r' - p_j| - d_0)^2`` on the distance between centres.
+* attraction: ``sum_j max(0, |r' - p_j| - d_0)^2`` on the distance between centres;
+* predictive repulsion (a variant, not in the paper): the same shape with the gap taken as the
+  closest approach during the step of robot ``i`` moving ``r_i -> r'`` and robot ``j`` moving
+  ``p_j -> p_j + u_j``, ``u_j`` its last velocity (0 once arrived), minus ``rho_i + rho_j``.
 
 Each is one more column of the term matrix, after ``E_clsn``, with its own weight.
 """
@@ -17,14 +20,34 @@ import numpy as np
 from pathplan_cli import planar
 
 
-def repulsion_term(r_next: np.ndarray, others: np.ndarray, gap0: np.ndarray, L_rr: float, D_rr: float) -> np.ndarray:
+def repulsion_term(
+    r_next: np.ndarray,
+    others: np.ndarray,
+    gap0: np.ndarray,
+    L_rr: float,
+    D_rr: float,
+    r: np.ndarray | None = None,
+    others_next: np.ndarray | None = None,
+) -> np.ndarray:
     """``(K,)``: ``D_rr`` where a disc touches another, ``-min(g, L_rr)^2`` otherwise.
 
     ``r_next`` (K, 2); ``others`` (R-1, 2) the other robots at time t; ``gap0`` (R-1,)
-    ``rho_i + rho_j``. With no other robot, ``-L_rr^2`` for every candidate."""
+    ``rho_i + rho_j``. With no other robot, ``-L_rr^2`` for every candidate. Predictive: given
+    ``r`` (2,) robot i at t and ``others_next`` (R-1, 2) where the others will be, the gap is the
+    closest approach of ``r -> r_next`` and ``others -> others_next`` (:func:`closest_approach`)."""
     if len(others) == 0:
         return np.full(len(r_next), -L_rr * L_rr)
-    d = np.hypot(r_next[:, None, 0] - others[None, :, 0], r_next[:, None, 1] - others[None, :, 1])
+    if others_next is None:
+        d = np.hypot(r_next[:, None, 0] - others[None, :, 0], r_next[:, None, 1] - others[None, :, 1])
+    else:
+        d = planar.point_segment_distance(
+            0.0,
+            0.0,
+            (r[0] - others[:, 0])[None, :],
+            (r[1] - others[:, 1])[None, :],
+            r_next[:, None, 0] - others_next[None, :, 0],
+            r_next[:, None, 1] - others_next[None, :, 1],
+        )
     g = (d - gap0[None, :]).min(axis=1)
     return np.where(g <= 0.0, D_rr, -(np.minimum(g, L_rr) ** 2))
 

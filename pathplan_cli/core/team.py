@@ -64,7 +64,8 @@ class TeamScene:
     ``robots``: the robots' scenes (same world, candidates and constants); ``names``;
     ``radii`` (R,); ``rep``: ``(L_rr, D_rr)`` or None; ``att``: ``d_0`` or None;
     ``team_reward``: ``mean`` or ``worst`` (how :func:`combine` makes the team reward); ``per_robot``: each robot
-    learns its own weights (``objective.weight_field: {kind: robot}``).
+    learns its own weights (``objective.weight_field: {kind: robot}``); ``predict``: the repulsion's gap is
+    taken against the others' steps predicted from their last velocities (``repulsion.predict``).
     """
 
     robots: tuple[Scene, ...]
@@ -74,6 +75,7 @@ class TeamScene:
     att: float | None
     team_reward: str = "mean"
     per_robot: bool = False
+    predict: bool = False
 
     @classmethod
     def build(cls, world: World, experiment: Experiment) -> TeamScene:
@@ -103,6 +105,7 @@ class TeamScene:
             att=None if att is None else float(att.d_0),
             team_reward=experiment.reward.team,
             per_robot=wf is not None and wf.kind == "robot",
+            predict=rep is not None and rep.predict,
         )
 
     @classmethod
@@ -162,9 +165,12 @@ class TeamScene:
     def new_batch(self, capacity: int) -> EpisodeBatch:
         return EpisodeBatch.empty(capacity, self.max_steps, self.n_terms, self.size)
 
-    def terms(self, i: int, r: np.ndarray, v_prev: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    def terms(
+        self, i: int, r: np.ndarray, v_prev: np.ndarray, positions: np.ndarray, steps: np.ndarray | None = None
+    ) -> np.ndarray:
         """``(K, 3 + m)`` term matrix of robot ``i`` at ``r`` after ``v_prev``, against the
-        others at ``positions`` (R, 2; row ``i`` is robot ``i`` itself, ignored)."""
+        others at ``positions`` (R, 2; row ``i`` is robot ``i`` itself, ignored). ``steps`` (R, 2):
+        the step each robot is predicted to take (:attr:`TeamWalk.predicted`), needed if :attr:`predict`."""
         E = self.robots[i].terms(r, v_prev)
         if self.rep is None and self.att is None:
             return E
@@ -173,7 +179,13 @@ class TeamScene:
         cols = [E]
         if self.rep is not None:
             gap0 = self.radii[i] + np.delete(self.radii, i)
-            cols.append(repulsion_term(r_next, others, gap0, *self.rep)[:, None])
+            if self.predict:
+                if steps is None:
+                    raise ValueError("a predictive repulsion needs the others' predicted steps")
+                ahead = others + np.delete(steps, i, axis=0)
+                cols.append(repulsion_term(r_next, others, gap0, *self.rep, r=r, others_next=ahead)[:, None])
+            else:
+                cols.append(repulsion_term(r_next, others, gap0, *self.rep)[:, None])
         if self.att is not None:
             cols.append(attraction_term(r_next, others, self.att)[:, None])
         return np.hstack(cols)

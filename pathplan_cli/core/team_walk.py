@@ -45,10 +45,16 @@ class TeamWalk:
         """``(R, 2)``: every robot's ``r_i(t)``, what each plans against."""
         return np.array([w.r for w in self.walks])
 
+    @property
+    def predicted(self) -> np.ndarray:
+        """``(R, 2)``: the step each robot takes if it keeps its last velocity ``v_i(t-1)`` (``v_0`` at
+        ``t = 0``); 0 for one that is done, which stands still (the predictive repulsion's)."""
+        return np.array([np.zeros(2) if w.done else w.v_prev for w in self.walks], dtype=float)
+
     def terms(self, i: int) -> np.ndarray:
         """Robot ``i``'s ``(K, 3 + m)`` term matrix at this state."""
         w = self.walks[i]
-        return self.team.terms(i, w.r, w.v_prev, self.positions)
+        return self.team.terms(i, w.r, w.v_prev, self.positions, self.predicted if self.team.predict else None)
 
     def step(self, chosen: dict[int, int]) -> dict[int, bool]:
         """Move every robot ``i`` in ``chosen`` (all not done, and only those) by its candidate

@@ -43,7 +43,6 @@ import math
 import numpy as np
 from numba import njit
 
-from pathplan_cli import planar
 from pathplan_cli.fast.bounds import (
     MARGIN,
     block_bounds,
@@ -66,13 +65,12 @@ from pathplan_cli.fast.step import (
     interaction,
     lookup,
     min_lanes,
+    seg_distance,
     sums,
     survivors,
     terms_slow,
     weights,
 )
-
-seg_distance = njit(cache=True, nogil=True)(planar.point_segment_distance)
 
 
 @njit(cache=True, nogil=True)
@@ -131,6 +129,7 @@ def episodes(model, state, uniforms, fixed, out, work):
     # clearance to obstacles and to other robots, arrival, moving this step, choice, steps taken,
     # eligibility per robot (el) and per weight row of a step field (ce), their sum (tot), rewards (Rs)
     rx, ry, px, py, pvx, pvy = np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R), np.zeros(R)
+    qx, qy = np.zeros(R), np.zeros(R)  # the step each robot is predicted to take: its last velocity, 0 once arrived
     lx, ly, dgr, clear, rclear = np.zeros(R, np.int64), np.zeros(R, np.int64), np.zeros(R), np.zeros(R), np.zeros(R)
     arrived, active = np.zeros(R, np.bool_), np.zeros(R, np.bool_)
     chosen, steps = np.zeros(R, np.int64), np.zeros(R, np.int64)
@@ -198,6 +197,8 @@ def episodes(model, state, uniforms, fixed, out, work):
                 n_active += active[i]
                 px[i] = rx[i]
                 py[i] = ry[i]
+                qx[i] = pvx[i] if active[i] else 0.0
+                qy[i] = pvy[i] if active[i] else 0.0
             if n_active == 0:
                 break
             for i in range(R):
@@ -214,7 +215,7 @@ def episodes(model, state, uniforms, fixed, out, work):
                 brep = b[q, 3] if has_rep else 0.0
                 batt = b[q, nt - 1] if has_att else 0.0
                 if has_rep or has_att:
-                    interaction(i, rx[i], ry[i], px, py, rho, inter, cand, Erep, Eatt)
+                    interaction(i, rx[i], ry[i], px, py, qx, qy, rho, inter, cand, Erep, Eatt)
                 bounded = False
                 if fast and not fixed_mode:  # only the blocks that may hold a survivor (fast.bounds)
                     ux, uy = goal[i, 0] - rx[i], goal[i, 1] - ry[i]

@@ -29,6 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
+from pathplan_cli import planar
 from pathplan_cli.fast.structs import LANES
 
 EXP_CUT = 40.0
@@ -244,22 +245,42 @@ def first_min(Ev, K, m):
     return -1
 
 
+seg_distance = njit(cache=True, nogil=True)(planar.point_segment_distance)
+
+
 @njit(cache=True, nogil=True)
-def interaction(i, rx, ry, px, py, rho, inter, cand, Erep, Eatt):
+def robot_gap(pred, rx, ry, nx_, ny_, pjx, pjy, ujx, ujy):
+    """Distance of robot ``i``'s candidate position ``(nx_, ny_)`` to robot ``j`` at ``(pjx, pjy)``: between
+    the centres, or (``pred``) the closest approach of ``r_i -> r'`` and ``p_j -> p_j + u_j`` (the reference's
+    ``repulsion_term``, in its arithmetic)."""
+    if pred:
+        return seg_distance(0.0, 0.0, rx - pjx, ry - pjy, nx_ - (pjx + ujx), ny_ - (pjy + ujy))
+    return math.hypot(nx_ - pjx, ny_ - pjy)
+
+
+@njit(cache=True, nogil=True)
+def interaction(i, rx, ry, px, py, ux, uy, rho, inter, cand, Erep, Eatt):
     """Repulsion and attraction (:mod:`pathplan_cli.core.interaction`) of robot ``i``'s K candidates
     ``cand`` (:class:`~pathplan_cli.fast.structs.Candidates`) against the others at ``(px, py)`` (their
-    positions at t), into ``Erep``, ``Eatt``. Returns how many robots it visited.
+    positions at t), into ``Erep``, ``Eatt``; with ``inter[5]`` (predictive) the repulsion's gap is the
+    closest approach against their predicted steps ``(ux, uy)``. Returns how many robots it visited.
 
     Without the attraction, a robot ``j`` counts only for the candidates that bring robot ``i``'s
-    centre within ``reach = L_rr + rho_i + rho_j`` of it: beyond, the repulsion is ``-L_rr^2`` whatever
-    the rounding (the reference's ``min(gap, L_rr)``). So a robot farther than ``v_max + reach`` is
+    disc within ``reach = L_rr + rho_i + rho_j`` of it: beyond, the repulsion is ``-L_rr^2`` whatever
+    the rounding (the reference's ``min(gap, L_rr)``). Plain: a robot farther than ``v_max + reach`` is
     skipped, and of a near one only the candidates in the box of lattice velocities around the disc
-    ``|r_i + v - p_j| <= reach`` are visited (both with a margin of 1e-6): each robot step costs about
-    ``K + (near robots) x (2 reach / s)^2``, not ``K x R``. The minimum over robots is exact in any
-    order, so the result is the reference's. The attraction sums over every robot and candidate."""
+    ``|r_i + v - p_j| <= reach`` are visited. Predictive: with ``c = p_j - r_i`` and ``w = v - u_j``
+    (``|w| <= W = v_max + |u_j|``) the step comes within ``reach`` iff ``|s w - c| < reach`` for some
+    ``s`` in ``[0, 1]``, i.e. ``w`` lies in a disc ``B(lam c, lam reach)``, ``1 <= lam <= W / (|c| - reach)``:
+    a robot farther than ``W + reach`` is skipped, one within ``reach`` has every candidate visited, and
+    otherwise the candidates in the box of those discs, shifted by ``u_j``. Every bound has a margin of 1e-6.
+    Each robot step costs about ``K + (near robots) x (box / s)^2``, not ``K x R``. The minimum over robots
+    is exact in any order, so the result is the reference's. The attraction sums over every robot and
+    candidate."""
     R = len(px)
     K = len(cand.vx)
     L_rr, D_rr, d_0 = inter[1], inter[2], inter[4]
+    pred = inter[5] > 0
     cvx, cvy = cand.vx, cand.vy
     if inter[3] > 0:  # the attraction: every robot, every candidate
         for k in range(K):
@@ -271,7 +292,8 @@ def interaction(i, rx, ry, px, py, rho, inter, cand, Erep, Eatt):
                 if j == i:
                     continue
                 d = math.hypot(nx_ - px[j], ny_ - py[j])
-                g = min(g, d - (rho[i] + rho[j]))
+                dr = robot_gap(pred, rx, ry, nx_, ny_, px[j], py[j], ux[j], uy[j]) if pred else d
+                g = min(g, dr - (rho[i] + rho[j]))
                 x = max(d - d_0, 0.0)
                 a += x * x
             Erep[k] = D_rr if g <= 0.0 else -(min(g, L_rr) * min(g, L_rr))
@@ -289,18 +311,44 @@ def interaction(i, rx, ry, px, py, rho, inter, cand, Erep, Eatt):
         reach = L_rr + gap0
         box = reach * (1.0 + 1e-6) + 1e-6
         cx, cy = px[j] - rx, py[j] - ry  # robot j from robot i: the disc's centre in velocity space
-        if math.hypot(cx, cy) - cand.v_max > box:
+        if not pred:
+            if math.hypot(cx, cy) - cand.v_max > box:
+                continue
+            visited += 1
+            for c in range(max(math.ceil((cx - box) / s), -nv), min(math.floor((cx + box) / s), nv) + 1):
+                h = col_h[c + nv]
+                k0 = col_k0[c + nv] + h
+                for iy in range(max(math.ceil((cy - box) / s), -h), min(math.floor((cy + box) / s), h) + 1):
+                    k = k0 + iy
+                    dx = (rx + cvx[k]) - px[j]
+                    dy = (ry + cvy[k]) - py[j]
+                    if dx * dx + dy * dy <= reach * reach * (1.0 + 1e-9):  # hypot (the reference's) only here
+                        Erep[k] = min(Erep[k], math.hypot(dx, dy) - gap0)
+            continue
+        dc = math.hypot(cx, cy)
+        W = (cand.v_max + math.hypot(ux[j], uy[j])) * (1.0 + 1e-6) + 1e-6
+        if dc - W > box:
             continue
         visited += 1
-        for c in range(max(math.ceil((cx - box) / s), -nv), min(math.floor((cx + box) / s), nv) + 1):
+        lam = W / (dc - box) * (1.0 + 1e-6) if dc > box else np.inf
+        if lam < 1e6:  # the box of B(lam c, lam box) over lam in [1, lam], in candidate velocities v = w + u_j
+            xlo = min(cx - box, lam * (cx - box)) + ux[j]
+            xhi = max(cx + box, lam * (cx + box)) + ux[j]
+            ylo = min(cy - box, lam * (cy - box)) + uy[j]
+            yhi = max(cy + box, lam * (cy + box)) + uy[j]
+            c_lo, c_hi = max(math.ceil(xlo / s), -nv), min(math.floor(xhi / s), nv)
+        else:  # within reach now (or nearly): every candidate
+            ylo, yhi = -np.inf, np.inf
+            c_lo, c_hi = -nv, nv
+        for c in range(c_lo, c_hi + 1):
             h = col_h[c + nv]
             k0 = col_k0[c + nv] + h
-            for iy in range(max(math.ceil((cy - box) / s), -h), min(math.floor((cy + box) / s), h) + 1):
+            j_lo = -h if ylo < -h * s else max(math.ceil(ylo / s), -h)
+            j_hi = h if yhi > h * s else min(math.floor(yhi / s), h)
+            for iy in range(j_lo, j_hi + 1):
                 k = k0 + iy
-                dx = (rx + cvx[k]) - px[j]
-                dy = (ry + cvy[k]) - py[j]
-                if dx * dx + dy * dy <= reach * reach * (1.0 + 1e-9):  # hypot (the reference's) only here
-                    Erep[k] = min(Erep[k], math.hypot(dx, dy) - gap0)
+                d = robot_gap(True, rx, ry, rx + cvx[k], ry + cvy[k], px[j], py[j], ux[j], uy[j])
+                Erep[k] = min(Erep[k], d - gap0)
     for k in range(K):
         g = Erep[k]
         Erep[k] = D_rr if g <= 0.0 else -(min(g, L_rr) * min(g, L_rr))

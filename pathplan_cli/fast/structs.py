@@ -75,7 +75,7 @@ class Arena(NamedTuple):
     circles: np.ndarray  # (c, 3) rows (cx, cy, r)
     max_steps: int
     D_clsn: float
-    inter: np.ndarray  # (5,): has_rep, L_rr, D_rr, has_att, d_0 (the interaction terms)
+    inter: np.ndarray  # (6,): has_rep, L_rr, D_rr, has_att, d_0, predict (the interaction terms)
     worst: bool  # the team's reward: the worst robot's (else the mean)
 
 

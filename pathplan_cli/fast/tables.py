@@ -217,7 +217,16 @@ class ChunkRunner:
             circles=np.ascontiguousarray(geo.circles, dtype=float).reshape(-1, 3),
             max_steps=int(team.max_steps),
             D_clsn=float(rs[0].D_clsn),
-            inter=np.array([float(team.rep is not None), L_rr, D_rr, float(team.att is not None), team.att or 0.0]),
+            inter=np.array(
+                [
+                    float(team.rep is not None),
+                    L_rr,
+                    D_rr,
+                    float(team.att is not None),
+                    team.att or 0.0,
+                    float(team.predict),
+                ]
+            ),
             worst=team.team_reward == "worst",
         )
         nx, ny = team.cells
