@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import yaml
 from runs_helpers import SMALL
+from test_env_team import check_same_episode, planner, play
 from test_team import robot, team_experiment, team_world
 from test_team_kernel import assert_agree
 
@@ -14,6 +15,7 @@ from pathplan_cli.config import Experiment, World, load_experiment, load_world, 
 from pathplan_cli.core.interaction import closest_approach
 from pathplan_cli.core.objective import Scene
 from pathplan_cli.core.team import TeamScene, team_rollout
+from pathplan_cli.env import parallel_env
 from pathplan_cli.fast import make_runner, step
 
 
@@ -132,3 +134,36 @@ def test_the_pruned_predictive_repulsion_equals_the_unpruned_one():
         near += int((full > -L_rr * L_rr).sum())
         visited.append(n)
     assert near > 1000 and np.mean(visited) < R - 1  # many candidates within reach, and robots skipped
+
+
+def test_the_pettingzoo_env_sees_the_predictive_term():
+    # agents taking the planner's draws reproduce team_rollout, and each step's info["terms"] is the term
+    # matrix replayed from the record with the predicted steps of predicted_steps (not the plain term)
+    env = parallel_env(world="team_swap", experiment="experiments/team_predict.yaml")
+    e, team = env.experiment, env.team
+    b = np.array(e.objective.initial_weights())
+    u = np.random.default_rng(2).random(team.draws)
+    ep = team_rollout(team, b, e.policy.temperature, e.reward, uniforms=u)
+    seen = []
+    choose = planner(env, b, u)
+    plain = TeamScene.build(env.world, plain_of(e))
+
+    def watch(infos):
+        t = next(iter(infos.values()))["t"]
+        positions = np.array([rob.positions[min(t, rob.steps)] for rob in ep.robots])
+        for a in env.agents:
+            i = env.possible_agents.index(a)
+            v_prev = ep.robots[i].velocities[t - 1] if t > 0 else team.robots[i].v0
+            E = team.terms(i, positions[i], v_prev, positions, predicted_steps(team, ep, t))
+            np.testing.assert_array_equal(infos[a]["terms"], E)
+            seen.append(not np.array_equal(E, plain.terms(i, positions[i], v_prev, positions)))
+        return choose(infos)
+
+    check_same_episode(env, ep, *play(env, watch))
+    assert any(seen)  # the predictive term differs from the plain one on some steps
+
+
+def plain_of(exp: Experiment) -> Experiment:
+    data = exp.model_dump(mode="json")
+    data["objective"]["interaction"]["repulsion"]["predict"] = False
+    return parse(Experiment, data, "plain")
