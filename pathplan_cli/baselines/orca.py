@@ -168,7 +168,7 @@ class Orca:
                     weights=np.full(m, np.nan),
                 )
             )
-        R, R_time, R_dist = combine(parts, self.scene.team_reward)
+        R, R_time, R_dist = combine(parts, self.scene.team_reward, walk.contact)
         return TeamEpisode(
             robots=tuple(robots),
             names=self.scene.names,

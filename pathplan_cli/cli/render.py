@@ -277,9 +277,16 @@ def bench_table(loop: Mapping[str, Any], full: Mapping[str, Any] | None, cores: 
     return t
 
 
+TEAM_R = {
+    "mean": "team R (the mean of the robots' R)",
+    "worst": "team R (the worst robot's R)",
+    "goal": "team R (0 on a robot-robot contact, else the mean of the robots' R on obstacle clearance)",
+}
+
+
 def team_R(combine: str) -> str:
-    """What a team's ``R`` is under the experiment's ``reward.team`` (``mean`` or ``worst``)."""
-    return "team R (the mean of the robots' R)" if combine == "mean" else "team R (the worst robot's R)"
+    """What a team's ``R`` is under the experiment's ``reward.team`` (``mean``, ``worst`` or ``goal``)."""
+    return TEAM_R[combine]
 
 
 def team_table(title: str, doc: Mapping[str, Any], combine: str, before: Rows = (), after: Rows = ()) -> Table:

@@ -138,8 +138,9 @@ class Reward(_Strict):
     """``A_time`` over the arrival time ``N`` [steps]."""
     dist: Achievement = Achievement(alpha=0, beta=15, gamma=2000, delta=2000)
     """``A_dist`` over the path's minimum clearance ``d_min`` [world units]."""
-    team: Literal["mean", "worst"] = "mean"
-    """Several robots: the team's R is the mean of the robots' R, or the worst robot's."""
+    team: Literal["mean", "worst", "goal"] = "mean"
+    """Several robots: the team's R is the mean of the robots' R, or the worst robot's; ``goal`` (a variant,
+    not in the paper): 0 after any robot-robot contact, else the mean of R_i scored on obstacle clearance only."""
 
     @model_serializer(mode="wrap")
     def _omit_mean(self, handler):

@@ -63,7 +63,7 @@ class TeamScene:
 
     ``robots``: the robots' scenes (same world, candidates and constants); ``names``;
     ``radii`` (R,); ``rep``: ``(L_rr, D_rr)`` or None; ``att``: ``d_0`` or None;
-    ``team_reward``: ``mean`` or ``worst`` (how :func:`combine` makes the team reward); ``per_robot``: each robot
+    ``team_reward``: ``mean``, ``worst`` or ``goal`` (how :func:`combine` makes the team reward); ``per_robot``: each robot
     learns its own weights (``objective.weight_field: {kind: robot}``).
     """
 
@@ -236,10 +236,13 @@ class TeamEpisode:
         }
 
 
-def combine(values: list[tuple[float, float, float]], how: str) -> tuple[float, float, float]:
-    """The team's ``(R, R_time, R_dist)`` from the robots': the mean of each, or the worst robot's."""
+def combine(values: list[tuple[float, float, float]], how: str, contact: bool) -> tuple[float, float, float]:
+    """The team's ``(R, R_time, R_dist)`` from the robots' (:meth:`TeamWalk.reward`): the mean of each, or the
+    worst robot's; ``goal``: 0 if the episode had a robot-robot ``contact``, else the mean (section 13)."""
     if how == "worst":
         return min(values, key=lambda v: v[0])
+    if how == "goal" and contact:
+        return 0.0, 0.0, 0.0
     n = len(values)
     return tuple(sum(v[k] for v in values) / n for k in range(3))  # type: ignore[return-value]
 
@@ -283,7 +286,7 @@ def team_rollout(
     episodes = []
     parts = []
     for i, w in enumerate(walk.walks):
-        Ri, r_time, r_dist = walk.reward(i, reward)  # R_dist: obstacles, walls, robots
+        Ri, r_time, r_dist = walk.reward(i, reward)  # R_dist: obstacles, walls (and robots unless goal)
         parts.append((Ri, r_time, r_dist))
         episodes.append(
             steps[i].episode(
@@ -299,7 +302,7 @@ def team_rollout(
                 weights=(rows[i if team.per_robot else 0, 0] if C == 1 else rows[i if team.per_robot else 0]).copy(),
             )
         )
-    R_team, R_time, R_dist = combine(parts, team.team_reward)
+    R_team, R_time, R_dist = combine(parts, team.team_reward, walk.contact)
     total = _robot_sum(elig)
     if team.per_robot:
         gradient = cell_elig if C > 1 else elig.copy()

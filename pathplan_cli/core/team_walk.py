@@ -84,6 +84,13 @@ class TeamWalk:
         """What robot ``i``'s ``R_dist`` scores: its swept clearance to obstacles and walls, or its gap to a robot."""
         return min(self.walks[i].clearance, float(self.robot_gap[i]))
 
+    @property
+    def contact(self) -> bool:
+        """Any robot-robot contact so far (starts cannot touch: the world refuses them)."""
+        return bool(self.pair_collisions)
+
     def reward(self, i: int, reward: Reward) -> tuple[float, float, float]:
-        """Robot ``i``'s ``(R_i, R_time, R_dist)`` for the episode so far (section 13)."""
-        return episode_reward(self.walks[i].arrival, self.clearance(i), reward)
+        """Robot ``i``'s ``(R_i, R_time, R_dist)`` for the episode so far (section 13); under ``reward.team:
+        goal`` its ``R_dist`` scores obstacles and walls only (the contacts are :func:`combine`'s)."""
+        goal = self.team.team_reward == "goal"
+        return episode_reward(self.walks[i].arrival, self.walks[i].clearance if goal else self.clearance(i), reward)

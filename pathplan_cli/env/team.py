@@ -145,7 +145,7 @@ class TeamEnv(ParallelEnv):
         """The team's ``R``, ``R_time``, ``R_dist`` from every robot's ``R_i`` so far (``reward.team``: mean or
         worst), each robot's ``R_i`` (``robots``), and the robot-robot collisions ``[name_i, name_j, t]``."""
         parts = [self.walk.reward(i, self.experiment.reward) for i in range(self.team.size)]
-        R, r_time, r_dist = combine(parts, self.team.team_reward)
+        R, r_time, r_dist = combine(parts, self.team.team_reward, self.walk.contact)
         names = self.team.names
         pairs = [[names[i], names[j], t] for i, j, t in self.walk.pair_collisions]
         return {"R": R, "R_time": r_time, "R_dist": r_dist, "robots": [p[0] for p in parts], "collision_pairs": pairs}
