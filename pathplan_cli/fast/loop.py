@@ -10,7 +10,7 @@ One kernel, :func:`episodes`, runs the reference's phases for every episode - ro
   once (move) and robot-robot contacts are the closest approach of two linearly moving
   centres (contacts); it sums each robot's eligibility ``sum_t e_k(t)`` (Eq. 14-15) on the way;
 * then every robot's reward (:func:`pathplan_cli.fast.learning.reward`, Sect. 4.1), the
-  team's (mean or worst), the update (:func:`pathplan_cli.fast.learning.update`, Eq. 16)
+  team's (mean, worst or goal), the update (:func:`pathplan_cli.fast.learning.update`, Eq. 16)
   and the record.
 
 The deterministic argmin (the paper's Figs. 5-6) is a mode of the same loop: given
@@ -71,6 +71,7 @@ from pathplan_cli.fast.step import (
     terms_slow,
     weights,
 )
+from pathplan_cli.fast.structs import GOAL, WORST
 
 seg_distance = njit(cache=True, nogil=True)(planar.point_segment_distance)
 
@@ -109,7 +110,7 @@ def episodes(model, state, uniforms, fixed, out, work):
         arena.poly_off,
         arena.circles,
     )
-    S, D_clsn, inter, worst = arena.max_steps, arena.D_clsn, arena.inter, arena.worst
+    S, D_clsn, inter, how = arena.max_steps, arena.D_clsn, arena.inter, arena.team_reward  # how: TEAM_REWARDS
     Eg, Ec, Ev, surv, dE, wt, block_sums, exp_bits, exp_scale, Erep, Eatt, lbound, run_k, run_n = work
     pos, vel, coll, r_pos, r_vel, r_coll = (
         out.positions,
@@ -191,6 +192,7 @@ def episodes(model, state, uniforms, fixed, out, work):
                 rclear[j] = min(rclear[j], gp)
         t = 0
         stuck = False
+        contact = False  # any robot-robot contact (the starts cannot touch)
         while t < S:
             n_active = 0
             for i in range(R):
@@ -345,11 +347,15 @@ def episodes(model, state, uniforms, fixed, out, work):
                         if gp <= 0.0:
                             pair_coll[e, p, t - 1] = True
                             coll[e, t - 1] = True
+                            contact = True
                     p += 1
-        # reward: every robot's, then the team's (mean or worst)
+        # reward: every robot's, then the team's (mean, worst, or goal: robots' gaps scored by the contact only)
         for i in range(R):
-            Rs[i, 0], Rs[i, 1], Rs[i, 2] = reward(reward_params, steps[i], arrived[i], min(clear[i], rclear[i]))
-        if worst:
+            ci = clear[i] if how == GOAL else min(clear[i], rclear[i])
+            Rs[i, 0], Rs[i, 1], Rs[i, 2] = reward(reward_params, steps[i], arrived[i], ci)
+        if how == GOAL and contact:
+            Rt = Rtt = Rtd = 0.0
+        elif how == WORST:
             wi = 0
             for i in range(1, R):
                 if Rs[i, 0] < Rs[wi, 0]:

@@ -15,6 +15,10 @@ import numpy as np
 
 from pathplan_cli.core.records import EpisodeBatch
 
+TEAM_REWARDS = ("mean", "worst", "goal")
+"""``reward.team``, by its code in :class:`Arena` ``team_reward`` (section 13 of docs/model.md)."""
+WORST, GOAL = TEAM_REWARDS.index("worst"), TEAM_REWARDS.index("goal")
+
 LANES = 8
 """Lanes of the minimum over candidates (one AVX-512 register of float64)."""
 
@@ -76,7 +80,7 @@ class Arena(NamedTuple):
     max_steps: int
     D_clsn: float
     inter: np.ndarray  # (5,): has_rep, L_rr, D_rr, has_att, d_0 (the interaction terms)
-    worst: bool  # the team's reward: the worst robot's (else the mean)
+    team_reward: int  # the team's reward: TEAM_REWARDS.index(reward.team)
 
 
 class Selector(NamedTuple):

@@ -42,6 +42,7 @@ from pathplan_cli.fast.bounds import blocks
 from pathplan_cli.fast.loop import episodes
 from pathplan_cli.fast.refusal import FastPathRefused, Reason, Refusal
 from pathplan_cli.fast.structs import (
+    TEAM_REWARDS,
     Arena,
     Candidates,
     Learning,
@@ -218,7 +219,7 @@ class ChunkRunner:
             max_steps=int(team.max_steps),
             D_clsn=float(rs[0].D_clsn),
             inter=np.array([float(team.rep is not None), L_rr, D_rr, float(team.att is not None), team.att or 0.0]),
-            worst=team.team_reward == "worst",
+            team_reward=TEAM_REWARDS.index(team.team_reward),
         )
         nx, ny = team.cells
         self.selector = Selector(bool(team.per_robot), int(nx), int(ny), float(geo.width), float(geo.height))
