@@ -63,8 +63,8 @@ class TeamScene:
 
     ``robots``: the robots' scenes (same world, candidates and constants); ``names``;
     ``radii`` (R,); ``rep``: ``(L_rr, D_rr)`` or None; ``att``: ``d_0`` or None;
-    ``team_reward``: ``mean``, ``worst`` or ``goal`` (how :func:`combine` makes the team reward); ``per_robot``: each robot
-    learns its own weights (``objective.weight_field: {kind: robot}``).
+    ``team_reward``: ``mean``, ``worst`` or ``goal`` (how :func:`combine` makes the team reward);
+    ``per_robot``: each robot learns its own weights (``objective.weight_field: {kind: robot}``).
     """
 
     robots: tuple[Scene, ...]
