@@ -42,6 +42,7 @@ from pathplan_cli.fast.bounds import blocks
 from pathplan_cli.fast.loop import episodes
 from pathplan_cli.fast.refusal import FastPathRefused, Reason, Refusal
 from pathplan_cli.fast.structs import (
+    TEAM_REWARDS,
     Arena,
     Candidates,
     Learning,
@@ -227,7 +228,7 @@ class ChunkRunner:
                     float(team.predict),
                 ]
             ),
-            worst=team.team_reward == "worst",
+            team_reward=TEAM_REWARDS.index(team.team_reward),
         )
         nx, ny = team.cells
         self.selector = Selector(bool(team.per_robot), int(nx), int(ny), float(geo.width), float(geo.height))
