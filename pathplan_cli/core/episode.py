@@ -115,10 +115,12 @@ class Walk:
         """Move with candidate ``i``: ``r_{t+1} = r_t + v``. True if the segment collided."""
         return self.move(self.scene.candidates[i])
 
-    def move(self, v: np.ndarray) -> bool:
-        """Move with any velocity ``v`` (2,) (a baseline's, off the candidate set). True if it collided."""
+    def move(self, v: np.ndarray, seg: float | None = None) -> bool:
+        """Move with any velocity ``v`` (2,) (a baseline's, off the candidate set). True if it collided.
+        ``seg``: the segment's swept clearance if the caller computed it (a team's, for every robot at once)."""
         r_next = self.r + v
-        seg = float(self.scene.geometry.segment_clearance(self.r[None], r_next[None])[0])
+        if seg is None:
+            seg = float(self.scene.geometry.segment_clearance(self.r[None], r_next[None])[0])
         self.clearance = min(self.clearance, seg)
         self.t += 1
         if seg <= 0.0:

@@ -41,7 +41,8 @@ def attraction_term(r_next: np.ndarray, others: np.ndarray, d_0: float) -> np.nd
 def closest_approach(a0, a1, b0, b1) -> float:
     """Smallest distance between two points moving linearly over one step, ``a0 -> a1`` and
     ``b0 -> b1`` at once: ``min_{s in [0, 1]} |(a0 - b0) + s((a1 - b1) - (a0 - b0))|``, the
-    distance from the origin to the segment of their difference."""
+    distance from the origin to the segment of their difference. Points ``(2, n)`` give ``(n,)``."""
     d0x, d0y = a0[0] - b0[0], a0[1] - b0[1]
     d1x, d1y = a1[0] - b1[0], a1[1] - b1[1]
-    return float(planar.point_segment_distance(0.0, 0.0, d0x, d0y, d1x, d1y))
+    d = planar.point_segment_distance(0.0, 0.0, d0x, d0y, d1x, d1y)
+    return float(d) if np.ndim(d) == 0 else d

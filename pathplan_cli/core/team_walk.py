@@ -10,6 +10,8 @@ planner's choices; the PettingZoo and Gymnasium environments (:mod:`pathplan_cli
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from pathplan_cli.config import Reward
@@ -56,28 +58,48 @@ class TeamWalk:
         return self.move({i: self.team.candidates[k] for i, k in chosen.items()})
 
     def move(self, velocities: dict[int, np.ndarray]) -> dict[int, bool]:
-        """:meth:`step` with any velocities ``velocities[i]`` (2,) (a baseline's, off the candidate set)."""
+        """:meth:`step` with any velocities ``velocities[i]`` (2,) (a baseline's, off the candidate set).
+        Every mover's swept clearance is one geometry call and every pair's closest approach one
+        array expression, the same arithmetic row by row as one robot's or one pair's alone."""
         chosen = velocities
         if set(chosen) != {i for i, w in enumerate(self.walks) if not w.done}:
             raise ValueError(f"robots {sorted(chosen)} chosen, robots not done: {self.live}")
         positions = self.positions
-        hit = {i: self.walks[i].move(v) for i, v in chosen.items()}
+        movers = list(chosen)
+        hit = {}
+        if movers:
+            v = np.array([chosen[i] for i in movers], dtype=float).reshape(-1, 2)
+            seg = self._clearances(movers, positions[movers], positions[movers] + v)
+            hit = {i: self.walks[i].move(chosen[i], float(s)) for i, s in zip(movers, seg)}
         self.t += 1
-        for i, j in pairs(self.team.size):
-            if i in chosen or j in chosen:
-                d = closest_approach(positions[i], self.walks[i].r, positions[j], self.walks[j].r)
-                if self._contact(i, j, d):
-                    self.pair_collisions.append((i, j, self.t))
+        ij = np.array([(i, j) for i, j in pairs(self.team.size) if i in chosen or j in chosen], dtype=int)
+        if len(ij):
+            after = self.positions
+            i, j = ij[:, 0], ij[:, 1]
+            d = closest_approach(positions[i].T, after[i].T, positions[j].T, after[j].T)
+            self.pair_collisions += [(a, b, self.t) for a, b in ij[self._contact(i, j, d)].tolist()]
         return hit
+
+    def _clearances(self, movers: list[int], a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``(n,)``: each mover's ``Geometry.segment_clearance`` of ``a[k] -> b[k]``, one call for all
+        (the robots share one world, ``TeamScene``; each radius is taken off after, as a robot's own geometry does)."""
+        g = self.walks[0].scene.geometry
+        bare = dataclasses.replace(g, robot_radius=0.0).segment_clearance(a, b)
+        rho = np.array([self.walks[i].scene.geometry.robot_radius for i in movers])
+        return np.maximum(bare - rho, 0.0)
 
     @property
     def live(self) -> list[int]:
         return [i for i, w in enumerate(self.walks) if not w.done]
 
-    def _contact(self, i: int, j: int, d: float) -> bool:
-        self.min_distance = min(self.min_distance, d)
+    def _contact(self, i, j, d):
+        """Pairs ``(i[k], j[k])`` at distance ``d[k]`` (or one pair, scalars): the closest distance and each
+        robot's gap updated; True where the discs touch."""
+        d = np.asarray(d, dtype=float)
+        self.min_distance = min(self.min_distance, float(d.min()))
         gap = d - self.team.radii[i] - self.team.radii[j]
-        self.robot_gap[[i, j]] = np.minimum(self.robot_gap[[i, j]], max(gap, 0.0))
+        np.minimum.at(self.robot_gap, i, np.maximum(gap, 0.0))
+        np.minimum.at(self.robot_gap, j, np.maximum(gap, 0.0))
         return gap <= 0.0
 
     def clearance(self, i: int) -> float:
