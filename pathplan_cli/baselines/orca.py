@@ -110,33 +110,36 @@ class Orca:
             sim.set_agent_position(i, tuple(s.start))
             sim.set_agent_velocity(i, tuple(s.v0))
             sim.set_agent_max_speed(i, self.v_max)
+        goals = np.array([s.goal for s in team.robots], float)
         while not walk.done:
             live = walk.live
-            for i, w in enumerate(walk.walks):
-                if i in live:
-                    sim.set_agent_pref_velocity(i, tuple(self._preferred(w.r, w.scene.goal, u[walk.t, i], m)))
-                else:
+            pref = self._preferred(walk.positions[live], goals[live], u[walk.t, live], m)
+            for i in range(R):
+                if i not in live:
                     sim.set_agent_max_speed(i, 0.0)
                     sim.set_agent_pref_velocity(i, (0.0, 0.0))
+            for i, v in zip(live, pref.tolist()):
+                sim.set_agent_pref_velocity(i, tuple(v))
             sim.do_step()
-            moves = {i: self._cut(np.array(sim.get_agent_velocity(i).to_tuple(), float)) for i in live}
+            v = self._cut(np.array([sim.get_agent_velocity(i).to_tuple() for i in live], float).reshape(-1, 2))
+            moves = dict(zip(live, v))
             walk.move(moves)
             for i, w in enumerate(walk.walks):
                 sim.set_agent_position(i, tuple(w.r))
                 sim.set_agent_velocity(i, tuple(moves.get(i, (0.0, 0.0))))
         return self._episode(walk)
 
-    def _preferred(self, r: np.ndarray, goal: np.ndarray, u: float, m: float) -> np.ndarray:
-        """Straight to the goal at ``min(v_max, distance)``, plus ``m`` in the direction ``2 pi u``."""
+    def _preferred(self, r: np.ndarray, goal: np.ndarray, u: np.ndarray, m: float) -> np.ndarray:
+        """``(n, 2)``: each robot straight to its goal at ``min(v_max, distance)``, plus ``m`` in the direction ``2 pi u``."""
         d = goal - r
-        n = float(np.hypot(*d))
-        v = d * (min(self.v_max, n) / n) if n > 0 else np.zeros(2)
-        return v + m * np.array([np.cos(2 * np.pi * u), np.sin(2 * np.pi * u)])
+        n = np.hypot(d[:, 0], d[:, 1])
+        scale = np.divide(np.minimum(self.v_max, n), n, out=np.zeros_like(n), where=n > 0)
+        return d * scale[:, None] + m * np.stack([np.cos(2 * np.pi * u), np.sin(2 * np.pi * u)], axis=1)
 
     def _cut(self, v: np.ndarray) -> np.ndarray:
-        """``v`` no longer than ``v_max`` (RVO2 computes in float32)."""
-        n = float(np.hypot(*v))
-        return v * (self.v_max / n) if n > self.v_max else v
+        """``(n, 2)`` velocities no longer than ``v_max`` (RVO2 computes in float32)."""
+        n = np.hypot(v[:, 0], v[:, 1])
+        return np.where((n > self.v_max)[:, None], v * (self.v_max / np.maximum(n, self.v_max))[:, None], v)
 
     def _episode(self, walk: TeamWalk) -> TeamEpisode:
         m = self.scene.n_terms
