@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from pathplan_cli.analysis.stats import window_means
+from pathplan_cli.baselines.orca import RUN_FILE
 from pathplan_cli.errors import PathplanError
 
 SEED = "learning.seed"
@@ -84,7 +85,7 @@ def run_row(rec: RunRecord, window: int) -> tuple[dict[str, Any], np.ndarray | N
     from pathplan_cli.runlog import read_log
 
     row: dict[str, Any] = {"status": rec.status, "error": rec.error, "run_dir": str(rec.run_dir)}
-    w = _json(rec.run_dir / "weights.json") or {}
+    w = _json(rec.run_dir / "weights.json") or _json(rec.run_dir / RUN_FILE) or {}  # ORCA: no weights
     row["episodes"] = w.get("episodes")
     row["wall_seconds"] = w.get("wall_seconds")
     for name, b in zip(_weight_columns(rec.run_dir), w.get("final") or []):  # per-robot weights: robot 0's row
@@ -116,8 +117,8 @@ def run_row(rec: RunRecord, window: int) -> tuple[dict[str, Any], np.ndarray | N
             arrived = log.arrived[last]  # the mean arrival time of the last window's arrivals
             row["arrival_time_last"] = float(log.steps[last][arrived].mean()) if arrived.any() else None
             curve = window_means(log.R, window)[1]
-    if row.get("R_last") is not None and row["R_before"] is not None:
-        row["gain"] = row["R_last"] - row["R_before"]
+    if row.get("R_last") is not None and row["R_before"] is not None and w.get("planner") != "orca":
+        row["gain"] = row["R_last"] - row["R_before"]  # ORCA learns nothing: no gain
     return row, curve
 
 

@@ -4,6 +4,9 @@ Per run: the team's metrics at the initial and at the learned weights over ``n_e
 episodes with evaluation seed 1000 + the run's seed, the deterministic paths before and after, and
 the learning curve from the log; then the Markdown tables (mean ± sd over seeds) and the figures.
 :func:`outcomes` splits the evaluation episodes by outcome. Nothing is printed.
+
+A point of a ``planner: orca`` sweep is its own case, :data:`ORCA`: no weights, so its "before" and
+"after" are the same ORCA evaluation (same episodes, same seed) and its deterministic path ORCA's unperturbed.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from pathplan_cli.analysis.sweep_report import finished_rows
+from pathplan_cli.baselines.orca import RUN_FILE, Orca
 from pathplan_cli.errors import PathplanError
 
 EVAL_SEED = 1000
@@ -29,6 +33,13 @@ METRICS = [
     ("R", "R"),
 ]
 CLASSES = ("success", "arrive, robot-robot hit", "arrive, obstacle hit", "not all arrive")
+ORCA = "ORCA (no learning)"
+"""The case of a ``planner: orca`` sweep's runs."""
+
+
+def is_orca(run_dir: Path) -> bool:
+    """``run_dir`` holds a sweep's ORCA evaluation, not a learned run."""
+    return (run_dir / RUN_FILE).is_file()
 
 
 def run_dirs(out: Path) -> list[Path]:
@@ -73,6 +84,7 @@ def trace(run_dir: Path, window: int) -> list[dict]:
 
     log = read_log(run_dir)
     present = [("rep", "att").index(name) for name, _ in log.experiment.objective.interaction_terms()]
+    orca = is_orca(run_dir)
     rows = []
     for start in range(0, len(log), window):
         s = slice(start, start + window)
@@ -82,7 +94,7 @@ def trace(run_dir: Path, window: int) -> list[dict]:
                 "R": float(log.R[s].mean()),
                 "collision": float((log.n_collisions[s] > 0).mean()),
                 "all_arrived": float(log.arrived[s].mean()),
-                "b": [*log.b_after[s][-1].tolist(), *log.interaction_b_after[s][-1][present].tolist()],
+                "b": [] if orca else [*log.b_after[s][-1].tolist(), *log.interaction_b_after[s][-1][present].tolist()],
             }
         )
     return rows
@@ -97,6 +109,8 @@ def score(run_dir: Path, n_eval: int, window: int = 100_000) -> dict:
     world, exp = _inputs(run_dir)
     if not is_team(world, exp):
         raise PathplanError(f"{run_dir}: a run of one robot, not of a team (a sweep of a team*.yaml spec)")
+    if is_orca(run_dir):
+        return _score_orca(run_dir, world, exp, n_eval, window)
     team = TeamScene.build(world, exp)
     runner, _ = runner_for(team, exp)
     b0, b, wall = _weights(run_dir)
@@ -125,6 +139,25 @@ def score(run_dir: Path, n_eval: int, window: int = 100_000) -> dict:
     }
 
 
+def _score_orca(run_dir: Path, world, exp, n_eval: int, window: int) -> dict:
+    """:func:`score` of an ORCA point: one evaluation (seed 1000 + seed) as both "before" and "after"."""
+    import json
+
+    from pathplan_cli.learn.team_metrics import describe_team, team_episodes, team_stats
+
+    orca = Orca(world, exp)
+    b = np.array(exp.objective.initial_weights())  # ignored by ORCA
+    stats = team_stats(team_episodes(orca.planning, exp, b, n_eval, EVAL_SEED + exp.learning.seed, orca))
+    det = describe_team(orca.episode(None))
+    done = json.loads((run_dir / RUN_FILE).read_text())
+    return {
+        "case": ORCA, "world": world.name, "seed": exp.learning.seed, "robots": [r.name for r in world.team],
+        "run_dir": str(run_dir), "terms": list(orca.planning.term_names), "b_initial": [], "b_learned": [],
+        "before": stats, "after": stats, "deterministic_before": det, "deterministic_after": det,
+        "learn_seconds": None, "episodes": done["episodes"], "trace": trace(run_dir, window),
+    }  # fmt: skip
+
+
 def _cell(values: list) -> str:
     v = [x for x in values if x is not None]
     if not v:
@@ -147,22 +180,24 @@ def tables(results: list[dict]) -> str:
     lines = []
     for world, c in dict.fromkeys((r["world"], r["case"]) for r in results):
         rows = sorted((r for r in results if r["world"] == world and r["case"] == c), key=lambda r: r["seed"])
+        what = "ORCA episodes logged" if c == ORCA else "learning episodes"
         lines.append(
             f"**{world}**, {c}; terms {', '.join(rows[0]['terms'])}; "
-            f"{rows[0]['episodes']:,} learning episodes, {len(rows)} seeds\n"
+            f"{rows[0]['episodes']:,} {what}, {len(rows)} seeds\n"
         )
         lines += ["| metric | before learning | after learning |", "| --- | --- | --- |"]
         for key, label in METRICS:
             lines.append(
                 f"| {label} | {_cell([r['before'][key] for r in rows])} | {_cell([r['after'][key] for r in rows])} |"
             )
-        b = np.array([np.ravel(r["b_learned"]) for r in rows])
-        sd = b.std(0, ddof=1) if len(rows) > 1 else np.zeros(b.shape[1])
-        lines.append(
-            f"| learned b | {', '.join(f'{x:.2f}' for x in np.ravel(rows[0]['b_initial']))} | "
-            + ", ".join(f"{m:.2f} ± {s:.2f}" for m, s in zip(b.mean(0), sd))
-            + " |"
-        )
+        if c != ORCA:
+            b = np.array([np.ravel(r["b_learned"]) for r in rows])
+            sd = b.std(0, ddof=1) if len(rows) > 1 else np.zeros(b.shape[1])
+            lines.append(
+                f"| learned b | {', '.join(f'{x:.2f}' for x in np.ravel(rows[0]['b_initial']))} | "
+                + ", ".join(f"{m:.2f} ± {s:.2f}" for m, s in zip(b.mean(0), sd))
+                + " |"
+            )
         r0 = rows[0]
         lines.append(
             f"| deterministic path (seed {r0['seed']}) | {_show(r0['deterministic_before'])} "
@@ -173,23 +208,32 @@ def tables(results: list[dict]) -> str:
 
 
 def figure_files(run_dirs: list[Path], docs: Path, suffix: str = "") -> list[Path]:
-    """The files :func:`figures` writes for these runs."""
-    names = dict.fromkeys(_inputs(d)[0].name.removeprefix("team_") for d in run_dirs)
+    """The files :func:`figures` writes for these runs (an ORCA world's: ``team_<world>_orca.png``)."""
+    names = dict.fromkeys((_inputs(d)[0].name.removeprefix("team_"), is_orca(d)) for d in run_dirs)
     tags = ("learned",) if suffix else ("initial", "learned")
-    return [docs / f"team_{n}{f'_{suffix}' if suffix else ''}_{t}.png" for n in names for t in tags]
+    out = [docs / f"team_{n}_orca.png" for n, orca in names if orca]
+    return out + [docs / f"team_{n}{f'_{suffix}' if suffix else ''}_{t}.png" for n, o in names if not o for t in tags]
 
 
 def figures(results: list[dict], docs: Path, suffix: str = "") -> list[Path]:
     """The deterministic paths of each world's first run at the initial weights (without ``suffix``
-    only) and at the learned ones -> ``docs/team_<world>[_suffix]_{initial,learned}.png``."""
+    only) and at the learned ones -> ``docs/team_<world>[_suffix]_{initial,learned}.png``; ORCA's
+    unperturbed path -> ``docs/team_<world>_orca.png``."""
     from pathplan_cli.analysis.team_plots import plot_team_episode
     from pathplan_cli.core.team import TeamScene, team_rollout
 
     made = []
     docs.mkdir(parents=True, exist_ok=True)
-    for world_name in dict.fromkeys(r["world"] for r in results):
-        r = min((r for r in results if r["world"] == world_name), key=lambda r: r["seed"])
+    for world_name, orca in dict.fromkeys((r["world"], r["case"] == ORCA) for r in results):
+        r = min(
+            (r for r in results if r["world"] == world_name and (r["case"] == ORCA) == orca), key=lambda r: r["seed"]
+        )
         world, exp = _inputs(Path(r["run_dir"]))
+        if orca:
+            ep = Orca(world, exp).episode(None)
+            path = docs / f"team_{world.name.removeprefix('team_')}_orca.png"
+            made.append(plot_team_episode(world, ep, path, f"{world.name}, ORCA, unperturbed"))
+            continue
         team = TeamScene.build(world, exp)
         short = world.name.removeprefix("team_") + (f"_{suffix}" if suffix else "")
         for tag, b in (("initial", np.asarray(r["b_initial"])), ("learned", np.asarray(r["b_learned"]))):
@@ -217,16 +261,21 @@ def outcomes(results: list[dict], n_eval: int, b3: list[float] = ()) -> str:
     ]
     for r in results:
         world, exp = _inputs(Path(r["run_dir"]))
-        team = TeamScene.build(world, exp)
-        runner, _ = runner_for(team, exp)
-        runs = [("initial", np.asarray(r["b_initial"], float)), ("learned", np.asarray(r["b_learned"], float))]
-        if runs[1][1].ndim == 1:  # shared weights: the what-ifs too
+        if r["case"] == ORCA:  # no weights: ORCA's one evaluation
+            runner = Orca(world, exp)
+            team = runner.planning
+            runs = [("ORCA", np.array(exp.objective.initial_weights()))]
+        else:
+            team = TeamScene.build(world, exp)
+            runner, _ = runner_for(team, exp)
+            runs = [("initial", np.asarray(r["b_initial"], float)), ("learned", np.asarray(r["b_learned"], float))]
+        if r["case"] != ORCA and runs[1][1].ndim == 1:  # shared weights: the what-ifs too
             runs += [(f"learned, b3 = {x:g}", np.r_[runs[1][1][:2], x, runs[1][1][3:]]) for x in b3]
         for tag, weights in runs:
             rows = team_episodes(team, exp, weights, n_eval, EVAL_SEED + r["seed"], runner)
             arrived, rr, ro = rows["arrived"], rows["rr"], rows["ro"]
             masks = (arrived & ~rr & ~ro, arrived & rr, arrived & ~rr & ro, ~arrived)
             cells = [f"{m.mean():.2f}, {rows['R'][m].mean():.2f}" if m.any() else "0.00, -" for m in masks]
-            b = ", ".join(f"{x:.2f}" for x in np.ravel(weights))
-            lines.append(f"| {r['world']} | {r['seed']} | {tag} ({b}) | " + " | ".join(cells) + " |")
+            b = "" if r["case"] == ORCA else " (" + ", ".join(f"{x:.2f}" for x in np.ravel(weights)) + ")"
+            lines.append(f"| {r['world']} | {r['seed']} | {tag}{b} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -46,13 +46,17 @@ WALL = 10.0
 """[world units] thickness of the wall boxes around the arena."""
 
 
-def _pyrvo():
+RUN_FILE = "orca.json"
+"""What a sweep's ORCA point writes last in its run directory: ``{planner, episodes, seed, wall_seconds}``
+(a learned run's is ``weights.json``); a directory with it holds a finished ORCA evaluation."""
+
+
+def require(what: str = "--planner orca"):
+    """``pyrvo``, or exit 2 naming ``what`` asked for it and the extra that installs it."""
     try:
         import pyrvo
     except ImportError:
-        raise PathplanError(
-            "--planner orca needs the optional package pyrvo: pip install 'pathplan[baselines]'"
-        ) from None
+        raise PathplanError(f"{what} needs the optional package pyrvo: pip install 'pathplan[baselines]'") from None
     return pyrvo
 
 
@@ -81,7 +85,7 @@ class Orca:
     def __init__(
         self, world: World, experiment: Experiment, sink: Callable[[EpisodeBatch], None] | None = None
     ) -> None:
-        pyrvo = _pyrvo()
+        pyrvo = require()
         self.sink = sink
         self.planning = build_scene(world, experiment)  # what ``learn.reinforce.run`` takes with this runner
         team = self.planning

@@ -3,7 +3,8 @@
     name: seeds                        # names the sweep's output directory
     worlds: [fig1, "worlds/*.yaml"]    # paths or globs (relative to the spec's folder) or bundled names
     experiment: paper                  # a path or bundled name, or an inline experiment mapping
-    episodes: 100000                   # learning.episodes of every run
+    planner: paper                     # or orca: every point an ORCA evaluation (runs.orca_eval)
+    episodes: 100000                   # learning.episodes of every run (orca: its episodes, default `window`)
     grid:                              # every combination of these ...
       learning.seed: [0, 1, 2]
     zip:                               # ... times each group of these, advanced together
@@ -25,7 +26,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
@@ -49,8 +50,11 @@ class SweepSpec(_Strict):
     """World files: paths or globs relative to the spec's folder, or bundled names."""
     experiment: str | dict[str, Any] = "paper"
     """The base experiment: a path (relative to the spec's folder), a bundled name, or a mapping."""
+    planner: Literal["paper", "orca"] = "paper"
+    """``paper``: every point a learning run; ``orca``: an ORCA evaluation of ``episodes`` episodes
+    seeded with ``learning.seed`` (``pathplan evaluate WORLD --planner orca``)."""
     episodes: Annotated[int, Field(gt=0, strict=True)] | None = None
-    """Episodes per run (default: the experiment's ``learning.episodes``)."""
+    """Episodes per run (default: the experiment's ``learning.episodes``; ORCA's: ``window``)."""
     grid: dict[str, Values] = {}
     """Dotted experiment key -> values; every combination is a run."""
     zip: list[dict[str, Values]] = []
@@ -225,11 +229,12 @@ def load_sweep(path: str | Path) -> Sweep:
     keys, combos = _combinations(spec, source, len(files))
     exp = _experiment(spec, base, source)
     worlds = _worlds(files, source)
+    episodes = spec.window if spec.planner == "orca" and spec.episodes is None else spec.episodes
     points = []
     for f, world in worlds:
         for params in combos:
             where = f"{source}: the run {run_name(f, params, keys)}"
-            e = _with(exp, params, spec.episodes, where)
+            e = _with(exp, params, episodes, where)
             points.append(Point(run_name(f, params, keys), f, world, params, e))
     names = [p.name for p in points]
     if len(set(names)) < len(names):

@@ -7,6 +7,8 @@
         after.json                  a team's: its metrics at the learned weights (before.json: at the initial)
       summary.csv, summary.md, fig_*.png   (pathplan_cli.analysis.sweep_report)
 
+A spec with ``planner: orca`` makes every point an ORCA evaluation instead (:mod:`.orca_eval`).
+
 Running the same sweep again skips finished runs and resumes the others
 (``training.train`` continues from a run's checkpoint). A run that fails is
 reported with its error and the others go on. Nothing is printed: progress
@@ -26,11 +28,12 @@ from typing import Any
 import numpy as np
 
 from pathplan_cli.analysis import sweep_report
+from pathplan_cli.baselines.orca import RUN_FILE, require
 from pathplan_cli.config import dump
 from pathplan_cli.config.sweep import Point, Sweep
 from pathplan_cli.core.team import is_team
 from pathplan_cli.errors import PathplanError
-from pathplan_cli.runs import estimate, executors, rundir, training
+from pathplan_cli.runs import estimate, executors, orca_eval, rundir, training
 from pathplan_cli.runs.estimate import Estimate
 from pathplan_cli.runs.executors import Executor
 from pathplan_cli.runs.sinks import Report
@@ -147,14 +150,19 @@ def _kind(p: Point) -> str:
 
 def estimate_sweep(sweep: Sweep, dirs: list[Path]) -> list[Estimate]:
     """The episodes still to run in each run of ``sweep``: their log and time, from one probe per
-    kind of run (:func:`_kind`, at most :data:`MAX_PROBES`; beyond, the costliest probe's rates)."""
+    kind of run (:func:`_kind`, at most :data:`MAX_PROBES`; beyond, the costliest probe's rates).
+    An unfinished ORCA point runs all its episodes again."""
+    orca = sweep.spec.planner == "orca"
     probes: dict[str, Estimate] = {}
     parts = []
     for p, d in zip(sweep.points, dirs):
         left = p.experiment.learning.episodes - _episodes(d)
+        left = p.experiment.learning.episodes if orca and left > 0 else left
         k = _kind(p)
         if left > 0 and k not in probes and len(probes) < MAX_PROBES:
-            probes[k] = estimate.new_run(p.world, p.experiment, PATH_EVERY)
+            probes[k] = (
+                orca_eval.probe(p.world, p.experiment) if orca else estimate.new_run(p.world, p.experiment, PATH_EVERY)
+            )
         est = probes.get(k) or max(probes.values(), key=lambda e: e.log_bytes / max(e.episodes, 1), default=None)
         parts.append(est.scaled(left) if est is not None else estimate.Estimate(0, 0, 0.0))
     return parts
@@ -165,7 +173,15 @@ def prepare(sweep: Sweep, out: Path, workers: int = 1, force: bool = False) -> t
     of what is left, checked as ``learn`` checks a run's; then ``out`` and its ``sweep.yaml``.
     A run's own directory is made when the run starts (:func:`run_job`)."""
     dirs = [out / p.name for p in sweep.points]
+    orca = sweep.spec.planner == "orca"
+    if orca:
+        require(f"{sweep.source}: `planner: orca`")
     for d, p in zip(dirs, sweep.points):
+        if ((d / "checkpoint.json") if orca else (d / RUN_FILE)).exists():
+            what = "a learned run" if orca else "an ORCA evaluation"
+            raise PathplanError(
+                f"{d}: holds {what}, not one of `planner: {sweep.spec.planner}` ({sweep.source}); use another --out"
+            )
         if (d / "experiment.yaml").exists() and not _same_inputs(d, p):
             raise PathplanError(
                 f"{d}: holds a run with other inputs than {sweep.source} gives it; use another --out, or delete it"
@@ -181,6 +197,9 @@ def prepare(sweep: Sweep, out: Path, workers: int = 1, force: bool = False) -> t
 
 
 def _done(run_dir: Path, total: int) -> bool:
+    orca = orca_eval.finished(run_dir)
+    if orca is not None:
+        return orca.get("episodes") == total
     try:
         done = rundir.load_checkpoint(run_dir)[0].episode >= total
         return done and all((run_dir / f).exists() for f in _scores(run_dir))
@@ -189,6 +208,9 @@ def _done(run_dir: Path, total: int) -> bool:
 
 
 def _episodes(run_dir: Path) -> int:
+    orca = orca_eval.finished(run_dir)
+    if orca is not None:
+        return int(orca.get("episodes") or 0)
     try:
         return rundir.load_checkpoint(run_dir)[0].episode
     except PathplanError:
@@ -244,7 +266,7 @@ def run_sweep(
         r = records[todo[i]]
         result = result or {"status": "failed", "error": error or "the job returned nothing"}
         r.status, r.error = result["status"], result.get("error", "")
-        if r.status == "done" and not (r.run_dir / "weights.json").is_file():
+        if r.status == "done" and not any((r.run_dir / f).is_file() for f in ("weights.json", RUN_FILE)):
             r.status = "failed"  # the task ran on a node that does not share --out with this one
             r.error = f"{r.run_dir}: not visible on the driver; --out must be storage shared by every node"
         if result.get("episodes") is not None:
@@ -256,7 +278,8 @@ def run_sweep(
         (str(dirs[k]), sweep.spec.window, sweep.points[k].world, sweep.points[k].experiment, parts[k]) for k in todo
     ]
     try:
-        ex.run(run_job, jobs, progress, finished, should_stop or (lambda: False))
+        fn = orca_eval.run_job if sweep.spec.planner == "orca" else run_job
+        ex.run(fn, jobs, progress, finished, should_stop or (lambda: False))
     finally:
         for r in records:
             if r.status == "pending":
