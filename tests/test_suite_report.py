@@ -1,6 +1,7 @@
 """The suite answer from hand-built sweep and index tables whose verdicts are known."""
 
 import csv
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -74,7 +75,34 @@ def test_the_table_sets_the_arrival_time_against_the_lower_bound(tables):
     rows = per_world(*tables)
     assert [r["lower_bound"] for r in rows] == [16, 16, 16]  # the hand count of WALL
     assert rows[0]["arrival_time"] == pytest.approx(18.0)  # the mean of 17, 18, 19 over the seeds
-    assert "| 0.100 | 18.0 | 16 |" in markdown(rows)
+    assert "| 0.100 | - | 18.0 | 16 |" in markdown(rows)  # untuned: no run directory to read
+
+
+def test_a_bundled_worlds_row_has_its_arrival_bound_and_the_untuned_arrival_time_of_its_runs(tmp_path):
+    """suite-008 of worlds/suite/: the bound is ``arrival_bound`` of its file; the untuned arrival time the
+    mean over the runs' ``before.json`` (one run by its ``run_dir``, one found by its name in the sweep)."""
+    import json
+
+    from pathplan_cli.config import load_world
+    from pathplan_cli.worldgen.lattice import arrival_bound
+
+    bound = arrival_bound(load_world("worlds/suite/suite-008.yaml"))
+    summary = tmp_path / "sweep" / "summary.csv"
+    elsewhere = tmp_path / "moved" / "seed=0"
+    for d, t in ((elsewhere, 31.0), (summary.parent / "suite-008" / "seed=1", 35.0)):
+        d.mkdir(parents=True)
+        (d / "before.json").write_text(json.dumps({"R": {"mean": 4.0}, "mean_arrival_time": t}))
+    with open(summary, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(
+            ["name", "world", "status", "R_before", "R_last", "gain", "collision_rate", "arrival_time_last", "run_dir"]
+        )
+        w.writerow(["suite-008/seed=0", "suite-008", "done", 4, 5, 1, 0, 24, elsewhere])
+        w.writerow(["suite-008/seed=1", "suite-008", "done", 4, 5, 1, 0, 26, tmp_path / "gone"])
+    (row,) = per_world(summary, Path("worlds/suite/index.csv"))
+    assert row["lower_bound"] == bound and bound > 0
+    assert row["arrival_time_untuned"] == pytest.approx(33.0) and row["arrival_time"] == pytest.approx(25.0)
+    assert f"| 0.000 | 33.0 | 25.0 | {bound} |" in markdown([row, {**row, "world": "b", "gain": 0.5}])
 
 
 def test_report_suite_writes_the_page_with_its_command_and_replaces_it_only_with_force(tables, tmp_path):

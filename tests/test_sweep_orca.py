@@ -49,10 +49,10 @@ def test_without_episodes_an_orca_point_runs_window_episodes_seeded_by_its_seed(
     assert [(p.experiment.learning.episodes, p.experiment.learning.seed) for p in sw.points] == [(6, 0), (6, 1)] * 2
 
 
-def test_an_orca_sweep_gives_the_rows_of_evaluate_planner_orca_of_each_seed(tmp_path):
+def test_an_orca_sweep_on_a_process_pool_gives_the_rows_of_evaluate_planner_orca_of_each_seed(tmp_path):
     pytest.importorskip("pyrvo")
     out = tmp_path / "out"
-    res = invoke("sweep", spec(tmp_path), "--out", out, "--workers", 1, "--quiet", "--no-plots")
+    res = invoke("sweep", spec(tmp_path), "--out", out, "--executor", "pool", "--workers", 2, "--quiet", "--no-plots")
     assert res.exit_code == 0, res.output
     got = rows(out)
     assert [(r["world"], r["learning.seed"], r["status"]) for r in got] == [

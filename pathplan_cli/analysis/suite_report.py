@@ -4,8 +4,9 @@ Per world, the gain is the mean over seeds of ``R_last - R_before`` (the last
 window of learning against the stochastic policy at the initial weights, as in
 :mod:`pathplan_cli.analysis.sweep_report`). A world "improves" when that mean
 exceeds twice its standard error over seeds. Beside it, the mean arrival time of the last window
-against the lower bound, the fewest steps on the candidate lattice (read from each world's file,
-next to ``index.csv``). No I/O but the two CSV files and the world files read.
+(learned) and of the policy at the initial weights (untuned, each run's ``before.json``) against the
+lower bound, the fewest steps on the candidate lattice (computed from each world's file, next to
+``index.csv``). No I/O but the two CSV files, the runs' ``before.json`` and the world files read.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ def per_world(summary_csv: Path, index_csv: Path) -> list[dict]:
     with open(summary_csv, newline="") as f:
         for r in csv.DictReader(f):
             if r["status"] == "done" and r["gain"]:
+                r["arrival_time_before"] = _untuned(summary_csv.parent, r)
                 runs.setdefault(r["world"], []).append(r)
     with open(index_csv, newline="") as f:
         index = {Path(r["file"]).stem: r for r in csv.DictReader(f)}
@@ -42,11 +44,25 @@ def per_world(summary_csv: Path, index_csv: Path) -> list[dict]:
             row[key] = float(v.mean())
             row[f"{key}_se"] = float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0
         row["improves"] = row["gain"] > 2 * row["gain_se"] and row["gain"] > 0
-        times = [float(r["arrival_time_last"]) for r in rs if r.get("arrival_time_last")]
-        row["arrival_time"] = float(np.mean(times)) if times else None  # over the seeds with any arrival
+        for key, col in (("arrival_time", "arrival_time_last"), ("arrival_time_untuned", "arrival_time_before")):
+            times = [float(r[col]) for r in rs if r.get(col) not in (None, "")]
+            row[key] = float(np.mean(times)) if times else None  # over the seeds with any arrival
         row["lower_bound"] = _bound(index_csv.parent / index[world]["file"])
         rows.append(row)
     return rows
+
+
+def _untuned(sweep_dir: Path, r: dict) -> float | None:
+    """A run's mean arrival time at the initial weights (``before.json``'s), None if it is gone or none arrived."""
+    import json
+
+    dirs = [Path(r["run_dir"])] if r.get("run_dir") else []
+    for d in [*dirs, sweep_dir / r["name"]]:
+        try:
+            return json.loads((d / "before.json").read_text()).get("mean_arrival_time")
+        except (OSError, ValueError, AttributeError):
+            continue
+    return None
 
 
 def _bound(world_file: Path) -> int | None:
@@ -89,14 +105,15 @@ def markdown(rows: list[dict]) -> str:
     lines += [
         "",
         "| world | difficulty rank | density | tortuosity | R_before | R_last | gain ± se | collision rate "
-        "| arrival time, last window | lower bound |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| arrival time, untuned | arrival time, last window | lower bound |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in sorted(rows, key=lambda r: r["difficulty_rank"]):
         lines.append(
             f"| {r['world']} | {r['difficulty_rank']:.0f} | {r['density']:.3f} | {r['tortuosity']:.3f} | "
             f"{r['R_before']:.2f} | {r['R_last']:.2f} | {r['gain']:+.2f} ± {r['gain_se']:.2f} | "
-            f"{r['collision_rate']:.3f} | {_num(r['arrival_time'])} | {_num(r['lower_bound'])} |"
+            f"{r['collision_rate']:.3f} | {_num(r['arrival_time_untuned'])} | {_num(r['arrival_time'])} | "
+            f"{_num(r['lower_bound'])} |"
         )
     return "\n".join(lines) + "\n"
 
