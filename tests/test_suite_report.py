@@ -122,3 +122,18 @@ def test_report_suite_writes_the_page_with_its_command_and_replaces_it_only_with
     assert snapshot(docs) == before
     res = invoke("report", "suite", tmp_path, "--index", index, "--docs", docs, "--force", "--note", "here, today")
     assert res.exit_code == 0 and "here, today" in (docs / "suite-results.md").read_text()
+
+
+def test_the_lower_bounds_of_docs_suite_results_are_arrival_bound_of_the_world_files():
+    """Two rows of the page (the easiest and the hardest world) against the computation from their files."""
+    from pathplan_cli.config import load_world
+    from pathplan_cli.worldgen.lattice import arrival_bound
+
+    rows = {
+        line.split("|")[1].strip(): line.split("|")[-2].strip()
+        for line in Path("docs/suite-results.md").read_text().splitlines()
+        if line.startswith("| suite-")
+    }
+    assert len(rows) == 50
+    for world in ("suite-008", "suite-033"):
+        assert rows[world] == str(arrival_bound(load_world(f"worlds/suite/{world}.yaml")))
