@@ -151,13 +151,12 @@ def _kind(p: Point) -> str:
 def estimate_sweep(sweep: Sweep, dirs: list[Path]) -> list[Estimate]:
     """The episodes still to run in each run of ``sweep``: their log and time, from one probe per
     kind of run (:func:`_kind`, at most :data:`MAX_PROBES`; beyond, the costliest probe's rates).
-    An unfinished ORCA point runs all its episodes again."""
+    An ORCA point has all its episodes or none (:func:`_episodes`)."""
     orca = sweep.spec.planner == "orca"
     probes: dict[str, Estimate] = {}
     parts = []
     for p, d in zip(sweep.points, dirs):
         left = p.experiment.learning.episodes - _episodes(d)
-        left = p.experiment.learning.episodes if orca and left > 0 else left
         k = _kind(p)
         if left > 0 and k not in probes and len(probes) < MAX_PROBES:
             probes[k] = (
