@@ -135,6 +135,8 @@ def test_report_team_reads_an_orca_sweep_beside_a_learned_one(tmp_path):
         assert r["before"] == r["after"] == ev["stochastic"] and r["b_learned"] == []
         assert r["deterministic_after"] == ev["deterministic"]
     assert "**team_swap**, ORCA (no learning)" in res.output and "ORCA episodes logged" in res.output
+    alone = invoke("report", "team", orca, "--eval", 2, "--window", 10)
+    assert alone.exit_code == 0 and alone.stdout.startswith("ORCA, seeds 0, 1;"), alone.output  # no learning episodes
     outcomes = invoke("report", "team-outcomes", tmp_path / "t.json", "--eval", 5)
     assert outcomes.exit_code == 0, outcomes.output
     assert "| team_swap | 0 | ORCA | 1.00," in outcomes.output

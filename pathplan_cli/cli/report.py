@@ -136,9 +136,10 @@ def team(
             highlight=False,
         )
     seeds = sorted({r["seed"] for r in results})
+    learned = [r["episodes"] for r in results if r["case"] != tr.ORCA]
     header = (
-        f"Up to {max(r['episodes'] for r in results):,} learning episodes per run (each table says), seeds "
-        f"{', '.join(map(str, seeds))}; each metric over {n_eval:,} stochastic episodes (T = 5) per seed, evaluation "
+        (f"Up to {max(learned):,} learning episodes per run (each table says), seeds " if learned else "ORCA, seeds ")
+        + f"{', '.join(map(str, seeds))}; each metric over {n_eval:,} stochastic episodes (T = 5) per seed, evaluation "
         f"seed 1000 + seed, mean ± sd over seeds; `pathplan report team "
         f"{' '.join(str(s) for s in sweep_dirs)} --eval {n_eval}`.\n\n"
     )
