@@ -152,4 +152,4 @@ def test_the_shipped_orca_specs_make_the_points_the_docs_name():
     suite = load_sweep(root / "experiments/sweeps/team-suite-orca.yaml")
     files = sorted((root / "worlds/team-suite").glob("*.yaml"))
     assert len(files) >= 30 and {Path(p.world_file).name for p in suite.points} == {f.name for f in files}
-    assert len(suite.points) == 3 * len(files) and suite.spec.planner == "orca"
+    assert len(suite.points) == len(files) and suite.spec.planner == "orca"

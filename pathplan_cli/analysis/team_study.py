@@ -28,6 +28,7 @@ COLUMNS = [
     ("makespan", "makespan"),
     ("min_inter_robot_distance", "min distance"),
 ]
+ORCA = "ORCA (pyrvo)"
 GOAL = {"success_rate": 0.95, "robot_robot_collision_rate": 0.01}
 """Issue 22's goal: success >= 0.95 and robot-robot contacts <= 1 % of episodes."""
 
@@ -75,6 +76,17 @@ def learned_rows(results: list[dict]) -> list[dict]:
     return rows
 
 
+def orca_row(run_dir: Path) -> dict:
+    """The row of a ``planner: orca`` sweep point: its own evaluation (``after.json``, the sweep's episodes
+    and seed), not re-run."""
+    from pathplan_cli import config
+
+    exp = config.load_experiment(run_dir / "experiment.yaml")
+    world = config.load_world(run_dir / "world.yaml")
+    doc = json.loads((run_dir / "after.json").read_text())
+    return {"world": world.name, "config": ORCA, "seed": exp.learning.seed, "episodes": 0, "metrics": doc["team"]}
+
+
 def tune_dirs(root: Path) -> list[Path]:
     """Every finished tune under ``root`` (a directory with ``tune.json`` and ``result.json``), sorted."""
     return sorted(p.parent for p in root.rglob("result.json") if (p.parent / "tune.json").is_file())
@@ -99,10 +111,12 @@ def tune_rows(root: Path, n_eval: int) -> list[dict]:
             runner, _ = runner_for(team, exp)
             b = np.asarray(res["weights"], float)
             m = team_summary(team, exp, b, n_eval, EVAL_SEED + int(res["seed"]), runner)
+            terms = "predictive repulsion" if "predictive repulsion" in label(exp) else "the paper's terms"
+            fixed = res["method"] == "fixed"  # the experiment's weights: the untuned planner
             rows.append(
                 {
                     "world": world.name,
-                    "config": f"tuned by {res['method']}: {label(exp)}",
+                    "config": f"untuned: {terms}" if fixed else f"tuned by {res['method']}: {terms}",
                     "seed": int(res["seed"]),
                     "episodes": int(res["used"]),
                     "metrics": m,
@@ -131,31 +145,58 @@ def meets_goal(rows: list[dict]) -> bool:
 
 
 def groups(rows: list[dict]) -> dict[tuple[str, str], list[dict]]:
-    """Rows by (world, configuration), in the order first seen, each sorted by seed."""
+    """Rows by (world, configuration), in the order first seen, each sorted by seed; of two rows of
+    the same world, configuration and seed (an untuned planner scored by a learned run and a tune
+    alike) the first."""
     out: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
-        out.setdefault((r["world"], r["config"]), []).append(r)
+        same = out.setdefault((r["world"], r["config"]), [])
+        if all(x["seed"] != r["seed"] for x in same):
+            same.append(r)
     return {k: sorted(v, key=lambda r: r["seed"]) for k, v in out.items()}
 
 
-def table(rows: list[dict]) -> str:
+def by_family(rows: list[dict], index: Path) -> list[dict]:
+    """Rows of a world suite as rows of its families (``index.csv``'s ``family``): each world's mean
+    over seeds becomes one "seed" of its family, numbered by the world's ``index``."""
+    import csv
+
+    with open(index, encoding="utf-8") as f:
+        fam = {Path(r["file"]).stem: (r["family"], int(r["index"])) for r in csv.DictReader(f)}
+    missing = sorted({r["world"] for r in rows} - set(fam))
+    if missing:
+        raise PathplanError(f"--index {index}: no row for the world(s) {', '.join(missing[:5])}")
+    out = []
+    for (world, config), rs in groups(rows).items():
+        family, i = fam[world]
+        metrics = {
+            k: (float(np.mean(v)) if (v := [r["metrics"][k] for r in rs if r["metrics"][k] is not None]) else None)
+            for k, _ in COLUMNS
+        }
+        out.append({"world": f"{family} ({Path(index).parent.name})", "config": config, "seed": i,
+                    "episodes": max(r["episodes"] for r in rs), "metrics": metrics})  # fmt: skip
+    return out
+
+
+def table(rows: list[dict], unit: str = "seeds") -> str:
     """One Markdown table per world: a line per configuration, each metric mean ± sd over seeds, and
-    whether every seed meets :data:`GOAL`."""
+    whether every seed meets :data:`GOAL` (``unit="worlds"``, rows of :func:`by_family`: how many worlds do)."""
     g = groups(rows)
     lines = []
     for world in dict.fromkeys(w for w, _ in g):
         lines += [
             f"**{world}**\n",
-            "| configuration | seeds | episodes | " + " | ".join(c for _, c in COLUMNS) + " | goal met |",
+            f"| configuration | {unit} | learning episodes | " + " | ".join(c for _, c in COLUMNS) + " | goal met |",
             "| --- | --- | --- |" + " --- |" * len(COLUMNS) + " --- |",
         ]
         for (w, config), rs in g.items():
             if w != world:
                 continue
             cells = [_cell([r["metrics"][k] for r in rs], pct=k.endswith("rate")) for k, _ in COLUMNS]
-            seeds = ", ".join(str(r["seed"]) for r in rs)
+            seeds = ", ".join(str(r["seed"]) for r in rs) if len(rs) <= 5 else f"{len(rs)}"
             episodes = f"{max(r['episodes'] for r in rs):,}"
-            goal = "yes" if meets_goal(rs) else "no"
+            met = sum(meets_goal([r]) for r in rs)
+            goal = ("yes" if met == len(rs) else "no") if unit == "seeds" else f"{met} of {len(rs)}"
             lines.append(f"| {config} | {seeds} | {episodes} | " + " | ".join(cells) + f" | {goal} |")
         lines.append("")
     return "\n".join(lines)

@@ -188,6 +188,9 @@ def team_study(
         str, typer.Option("--marker", help="The markers' name: <!-- NAME:begin --> ... end.")
     ] = "team-study",
     figure: Annotated[Path | None, typer.Option("--figure", help="Success and contacts per configuration.")] = None,
+    index: Annotated[
+        Path | None, typer.Option("--index", help="A world suite's index.csv: one table per family, not per world.")
+    ] = None,
     force: ForceOpt = False,
 ) -> None:
     """Every configuration x world of a team study (docs/multi-robot.md, "The study"): success, contacts,
@@ -197,6 +200,8 @@ def team_study(
     from pathplan_cli.analysis import team_study as ts
 
     dirs = [d for s in sweep_dirs for d in tr.run_dirs(_sweep_dir(s))]
+    if index is not None and not index.is_file():
+        raise PathplanError(f"--index {index}: no such file")
     for t in tunes or []:
         if not ts.tune_dirs(t):
             raise PathplanError(f"--tunes {t}: no finished tune in it (a folder with tune.json and result.json)")
@@ -208,27 +213,35 @@ def team_study(
         if not force:
             raise PathplanError(f"--doc {doc}: would be rewritten between its markers (pass --force)")
     _targets([p for p in (json_out, figure) if p is not None], "--json/--figure", force)
-    results = []
+    results, orca = [], []
     for d in dirs:
+        if tr.is_orca(d):
+            orca.append(ts.orca_row(d))
+            continue
         results.append(tr.score(d, n_eval, window=10**9))
         err.print(f"scored {d}", highlight=False)
     rows = ts.learned_rows(results)
     for t in tunes or []:
         rows += ts.tune_rows(t, n_eval)
         err.print(f"scored the tunes in {t}", highlight=False)
+    rows += orca
+    shown = rows if index is None else ts.by_family(rows, index)
     header = (
-        f"Each metric over {n_eval:,} stochastic episodes (T as learned) per seed, evaluation seed 1000 + seed; "
-        f"mean ± sd over seeds; goal: success ≥ 95 % and robot-robot contacts ≤ 1 % on every seed. "
+        f"Each metric over {n_eval:,} stochastic episodes (T as learned) per seed, evaluation seed 1000 + seed "
+        f"(ORCA: its sweep's own episodes and seed); mean ± sd over "
+        + ("seeds" if index is None else "the family's worlds (each world's mean over seeds)")
+        + "; goal: success ≥ 95 % and robot-robot contacts ≤ 1 % on every seed. "
         f"`pathplan report team-study {' '.join(str(s) for s in sweep_dirs)}"
         + "".join(f" --tunes {t}" for t in tunes or [])
+        + (f" --index {index}" if index is not None else "")
         + f" --eval {n_eval}`.\n\n"
     )
-    text = header + ts.table(rows)
+    text = header + ts.table(shown, "seeds" if index is None else "worlds")
     out.print(text, highlight=False, markup=False, soft_wrap=True)
     if json_out is not None:
         _write(json_out, json.dumps(rows, indent=1))
     if figure is not None:
-        out.print(f"wrote {ts.figure(rows, figure)}", highlight=False)
+        out.print(f"wrote {ts.figure(shown, figure)}", highlight=False)
     if doc is not None:
         _write(doc, rp.replace_block(doc.read_text(), marker, text)[0])
 
