@@ -134,9 +134,12 @@ def learn(
     check_counts(e)
     made, over = [], False
     if out_dir is not None:  # before the probe: a bad --out fails at once
-        from pathplan_cli.analysis.plots import figure_names
+        figures: tuple[str, ...] = ()
+        if not no_plots:  # matplotlib is imported only when figures are drawn
+            from pathplan_cli.analysis.plots import figure_names
 
-        over = outputs.check_new_run_dir(out_dir, force, () if no_plots else figure_names(w, e))
+            figures = figure_names(w, e)
+        over = outputs.check_new_run_dir(out_dir, force, figures)
         made = outputs.make_run_dir(out_dir)
     disk = next(p for p in [out_dir or Path("runs"), *(out_dir or Path("runs")).absolute().parents] if p.exists())
     try:
