@@ -5,11 +5,12 @@ logged, checkpoints) in at most 30 s wall on an idle machine, and at least 1.5 t
 as fast as the code before. Each measurement is the whole command from an empty
 ``--out``, figures off (``--no-plots``, ``-q``): start-up, the estimate's probe, the
 compiled loop (from numba's cache: one untimed warm-up run of each tree first), the
-MCAP log and the checkpoints. This tree and ``--base`` (a tree holding its own
-``pathplan_cli/``, e.g. ``git archive 5c5d35a | tar -x -C DIR``) alternate, each
-``--repeats`` times; the wall and CPU time (user + system of the command) of each
-run and the 1-minute load average before it are printed, then the medians and the
-ratio, and both trees' final weights are checked to be equal bit for bit.
+MCAP log and the checkpoints. This tree and each ``--base`` (a tree holding its own
+``pathplan_cli/``, e.g. ``git archive 5c5d35a | tar -x -C DIR``; repeat the option to
+time several) alternate, each ``--repeats`` times; the wall and CPU time (user +
+system of the command) of each run and the 1-minute load average before it are
+printed, then the medians and each base's ratio to this tree, and every tree's final
+weights are checked to be equal bit for bit.
 """
 
 from __future__ import annotations
@@ -45,12 +46,12 @@ def run(tree: Path, world: Path, episodes: int, out: Path) -> tuple[float, float
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--base", type=Path, required=True, help="a tree with the code to compare against")
+    ap.add_argument("--base", type=Path, action="append", required=True, help="a tree to compare against (repeatable)")
     ap.add_argument("--world", default="worlds/fig1.yaml", help="world file, relative to each tree (default fig1)")
     ap.add_argument("--episodes", type=int, default=1_000_000, help="episodes per run (default 10^6)")
     ap.add_argument("--repeats", type=int, default=3, help="runs of each tree (default 3)")
     args = ap.parse_args()
-    trees = {"this": HERE, "base": args.base.resolve()}
+    trees = {"this": HERE} | {f"base {b}": b.resolve() for b in args.base}
     times: dict[str, list[tuple[float, float]]] = {k: [] for k in trees}
     finals = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -67,8 +68,10 @@ def main() -> None:
     med = {k: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v)) for k, v in times.items()}
     for k, (w, c) in med.items():
         print(f"median {k}: {w:.1f} s wall, {c:.1f} s CPU")
-    print(f"base / this: {med['base'][0] / med['this'][0]:.2f} wall, {med['base'][1] / med['this'][1]:.2f} CPU")
-    print("final weights equal bit for bit:", finals["this"] == finals["base"])
+    for k in trees:
+        if k != "this":
+            print(f"{k} / this: {med[k][0] / med['this'][0]:.2f} wall, {med[k][1] / med['this'][1]:.2f} CPU")
+    print("final weights equal bit for bit:", all(f == finals["this"] for f in finals.values()))
 
 
 if __name__ == "__main__":
