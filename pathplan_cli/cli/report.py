@@ -199,7 +199,6 @@ def team_study(
     from pathplan_cli.analysis import team_report as tr
     from pathplan_cli.analysis import team_study as ts
 
-    dirs = [d for s in sweep_dirs for d in tr.run_dirs(_sweep_dir(s))]
     if index is not None and not index.is_file():
         raise PathplanError(f"--index {index}: no such file")
     for t in tunes or []:
@@ -213,6 +212,7 @@ def team_study(
         if not force:
             raise PathplanError(f"--doc {doc}: would be rewritten between its markers (pass --force)")
     _targets([p for p in (json_out, figure) if p is not None], "--json/--figure", force)
+    dirs = [d for s in sweep_dirs for d in tr.run_dirs(_sweep_dir(s))]
     results, orca = [], []
     for d in dirs:
         if tr.is_orca(d):
