@@ -137,3 +137,34 @@ def test_inputs_that_are_not_a_study_are_refused(tmp_path):
     (tmp_path / "sweep" / "summary.csv").write_text("name,run_dir\n")
     refused(invoke("report", "team-study", tmp_path / "sweep", "--tunes", empty), "--tunes", "no finished tune")
     refused(invoke("report", "team-study", tmp_path / "sweep", "--index", tmp_path / "no.csv"), "--index")
+
+
+def test_the_study_specs_make_the_runs_and_tunes_the_docs_report(tmp_path):
+    from pathplan_cli.config.sweep import load_tune_study
+    from pathplan_cli.runs.tune_study import tune_dirs
+
+    specs = ROOT / "experiments" / "sweeps"
+    worlds = {"team_swap", "team_crossing", "team_circle"}
+    base = load_sweep(specs / "team-study.yaml").points
+    assert len(base) == 18 and {p.world.name for p in base} == worlds
+    assert {(p.experiment.learning.clip_weights, p.experiment.learning.episodes) for p in base} == {
+        (False, 100_000),
+        (True, 100_000),
+    }
+    variants = load_sweep(specs / "team-study-variants.yaml").points
+    got = {(p.experiment.reward.team, p.experiment.objective.interaction.repulsion.predict) for p in variants}
+    assert len(variants) == 27 and got == {("goal", False), ("mean", True), ("goal", True)}
+    assert all(p.experiment.learning.clip_weights for p in variants)
+    boxes = {}
+    for name, methods in [
+        ("team-tuning", 2),
+        ("team-tuning-predict", 2),
+        ("team-tuning-goal", 2),
+        ("team-tuning-goal-wide", 1),
+    ]:
+        tunes = tune_dirs(load_tune_study(specs / f"{name}.yaml"), tmp_path)
+        assert len(tunes) == 3 * 3 * (1 + methods), name  # worlds x seeds x (fixed + methods)
+        boxes[name] = {t[2].box for t in tunes if t[2].method != "fixed"}
+    assert boxes["team-tuning-goal"] == {(0.01, 100.0)} and boxes["team-tuning-goal-wide"] == {(0.01, 1000.0)}
+    suite = load_tune_study(specs / "team-suite-tuning.yaml")
+    assert len(suite.groups) == len(list((ROOT / "worlds/team-suite").glob("*.yaml")))

@@ -113,10 +113,13 @@ def tune_rows(root: Path, n_eval: int) -> list[dict]:
             m = team_summary(team, exp, b, n_eval, EVAL_SEED + int(res["seed"]), runner)
             terms = "predictive repulsion" if "predictive repulsion" in label(exp) else "the paper's terms"
             fixed = res["method"] == "fixed"  # the experiment's weights: the untuned planner
+            lo, hi = json.loads((d / "tune.json").read_text()).get("box", (0.01, 100.0))
+            how = terms + (", team-goal reward" if exp.reward.team == "goal" else "")
+            how += f", box [{lo:g}, {hi:g}]" if (lo, hi) != (0.01, 100.0) else ""
             rows.append(
                 {
                     "world": world.name,
-                    "config": f"untuned: {terms}" if fixed else f"tuned by {res['method']}: {terms}",
+                    "config": f"untuned: {terms}" if fixed else f"tuned by {res['method']}: {how}",
                     "seed": int(res["seed"]),
                     "episodes": int(res["used"]),
                     "metrics": m,

@@ -258,6 +258,8 @@ class TuneCase(_Strict):
     """Held-out episodes per world per scored weight vector."""
     n: Annotated[int, Field(gt=0, strict=True)] = 100
     """Episodes per world per score of the black-box tuners."""
+    box: tuple[Annotated[float, Field(gt=0)], Annotated[float, Field(gt=0)]] = (0.01, 100.0)
+    """``[LO, HI]``: every weight searched log-uniformly in it (``pathplan tune --box``)."""
 
 
 class TuneStudySpec(_Strict):
@@ -282,6 +284,7 @@ class TuneGroup:
     budgets: list[int]
     holdout: int
     n: int
+    box: tuple[float, float] = (0.01, 100.0)
 
 
 @dataclass(frozen=True)
@@ -310,7 +313,10 @@ def load_tune_study(path: str | Path) -> TuneStudy:
         files = _world_files(SweepSpec(worlds=names), base, f"{source}: `cases[{i}]`")
         _worlds(files, f"{source}: `cases[{i}]`")
         if case.each:
-            groups += [TuneGroup(f"{case.name}/{Path(f).stem}", [f], case.budgets, case.holdout, case.n) for f in files]
+            groups += [
+                TuneGroup(f"{case.name}/{Path(f).stem}", [f], case.budgets, case.holdout, case.n, case.box)
+                for f in files
+            ]
         else:
-            groups.append(TuneGroup(case.name, files, case.budgets, case.holdout, case.n))
+            groups.append(TuneGroup(case.name, files, case.budgets, case.holdout, case.n, case.box))
     return TuneStudy(spec, path, exp, groups)

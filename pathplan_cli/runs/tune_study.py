@@ -31,7 +31,7 @@ def tune_dirs(study: TuneStudy, out: Path) -> list[tuple[Path, list[str], tn.Spe
             for seed in study.spec.seeds:
                 for method in ("fixed", *study.spec.methods):
                     d = out / g.name / (f"fixed-s{seed}" if method == "fixed" else f"{budget}/{method}-s{seed}")
-                    spec = tn.Spec(method, 0 if method == "fixed" else budget, seed, g.n, holdout=g.holdout)
+                    spec = tn.Spec(method, 0 if method == "fixed" else budget, seed, g.n, g.box, holdout=g.holdout)
                     if all(d != t[0] for t in todo):
                         todo.append((d, g.files, spec))
     return todo
