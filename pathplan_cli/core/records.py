@@ -29,7 +29,7 @@ class EpisodeBatch:
     collided (cap, S) bool: on the segment ``r_t -> r_{t+1}`` a robot hit an obstacle
     or another robot (a collision "at time t+1"); arrived (cap,) bool: every robot
     arrived; min_clearance (cap,) [world units]: the smallest over robots; R, R_time,
-    R_dist (cap,): the team's (mean or worst over robots); b_before, b_after (cap, n):
+    R_dist (cap,): the team's (``reward.team``: mean, worst or goal); b_before, b_after (cap, n):
     the weights of robot 0 at its start's cell before and after this episode's update
     (equal inside a batch of ``--batch B > 1`` until its last episode); eligibility
     (cap, n): ``sum_t e_k(t)`` over every robot (Eq. 13-14).

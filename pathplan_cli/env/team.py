@@ -40,8 +40,9 @@ class TeamEnv(ParallelEnv):
     reward, ``R_i = c1 R_time + c2 R_dist`` with its arrival time and its clearance to obstacles,
     walls and the other robots so far (section 13 of ``docs/model.md``). ``reward="dense"`` adds
     each step ``10 (progress to its goal) / |g_i - r_i(0)|`` minus 10 if the step hit an obstacle,
-    a wall or a robot. The team's reward (mean or worst of the robots' final ``R_i``, as the planner
-    computes it) is ``info["team"]`` on the episode's last step.
+    a wall or a robot. The team's reward (``reward.team``: mean or worst of the robots' final ``R_i``,
+    or ``goal``: 0 after a robot-robot contact, else the mean; as the planner computes it) is
+    ``info["team"]`` on the episode's last step.
 
     ``terminated`` on the agent's arrival (it stays put, still seen by the others, and leaves
     ``agents``); ``truncated`` after ``max_steps``. The dynamics are deterministic; ``reset(seed=...)``
@@ -142,8 +143,8 @@ class TeamEnv(ParallelEnv):
         return obs, rewards, terminated, truncated, infos
 
     def team_reward(self) -> dict[str, Any]:
-        """The team's ``R``, ``R_time``, ``R_dist`` from every robot's ``R_i`` so far (``reward.team``: mean or
-        worst), each robot's ``R_i`` (``robots``), and the robot-robot collisions ``[name_i, name_j, t]``."""
+        """The team's ``R``, ``R_time``, ``R_dist`` from every robot's ``R_i`` so far (``reward.team``: mean,
+        worst or goal), each robot's ``R_i`` (``robots``), and the robot-robot collisions ``[name_i, name_j, t]``."""
         parts = [self.walk.reward(i, self.experiment.reward) for i in range(self.team.size)]
         R, r_time, r_dist = combine(parts, self.team.team_reward, self.walk.contact)
         names = self.team.names
