@@ -30,8 +30,9 @@ from numba.core import config
 from pathplan_cli.fast import geometry, loop
 vx = np.array([4.0, 6.0, 6.0, 4.0]); vy = np.array([4.0, 4.0, 6.0, 6.0])
 d = geometry.segment_clearance(3.0, 5.0, 7.0, 5.0, 10.0, 10.0, 0.0, vx, vy, np.array([0, 4]), np.zeros((0, 3)))
-print(json.dumps({"d": d, "package": pathplan_cli.__file__, "loop": loop.episodes._cache.cache_path,
-                  "planar": geometry.segments_intersect._cache.cache_path, "config": config.CACHE_DIR}))
+print(json.dumps({"d": d, "package": pathplan_cli.__file__, "loop": loop.episodes.stats.cache_path,
+                  "planar": geometry.segments_intersect.stats.cache_path, "config": config.CACHE_DIR,
+                  "hits": sum(geometry.segment_clearance.stats.cache_hits.values())}))
 """
 
 NEVER_INTERSECT = """
@@ -64,12 +65,12 @@ def run(root: Path, script: str = CLEARANCE, **env) -> dict:
 def test_an_edit_of_a_callee_in_another_file_is_compiled_not_loaded_stale(tmp_path):
     pkg = copy_package(tmp_path)
     first = run(tmp_path)
-    assert first["d"] == 0.0
-    assert run(tmp_path) == first  # loaded from the cache: same directory, same answer
+    assert first["d"] == 0.0 and first["hits"] == 0
+    assert run(tmp_path) == {**first, "hits": 1}  # loaded from the cache: same directory, same answer
     with open(pkg / "planar.py", "a") as f:
         f.write(NEVER_INTERSECT)
     edited = run(tmp_path)
-    assert edited["d"] == 1.0
+    assert edited["d"] == 1.0 and edited["hits"] == 0
     assert edited["loop"] != first["loop"]  # geometry.py and loop.py unchanged: a new directory all the same
     assert Path(edited["loop"]).parent == Path(edited["planar"]).parent
     assert Path(edited["loop"]).parent.parent == pkg / "fast" / "__pycache__"
@@ -97,7 +98,7 @@ for m in pkgutil.iter_modules(fast.__path__):
     mod = importlib.import_module("pathplan_cli.fast." + m.name)
     for obj in vars(mod).values():
         if isinstance(obj, CPUDispatcher):
-            found.append([inspect.getfile(obj.py_func), obj._cache.cache_path])
+            found.append([inspect.getfile(obj.py_func), obj.stats.cache_path])
 print(json.dumps({"found": found, "sources": [str(p) for p in cache.sources()], "key": cache.source_key(cache.sources())}))
 """
 
