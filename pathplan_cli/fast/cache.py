@@ -57,7 +57,7 @@ def _prune(parent: Path, current: Path) -> None:
 def keyed_dir() -> Path:
     """The cache directory: ``fast/__pycache__/numba-<key>``, else the user's cache, else a fresh temporary one."""
     name = "numba-" + source_key(sources())
-    user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "pathplan"
+    user = Path(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache")) / "pathplan"  # never raises
     for parent in (FAST / "__pycache__", user):
         path = parent / name
         fresh = not path.exists()
