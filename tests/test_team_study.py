@@ -165,6 +165,6 @@ def test_the_study_specs_make_the_runs_and_tunes_the_docs_report(tmp_path):
         tunes = tune_dirs(load_tune_study(specs / f"{name}.yaml"), tmp_path)
         assert len(tunes) == 3 * 3 * (1 + methods), name  # worlds x seeds x (fixed + methods)
         boxes[name] = {t[2].box for t in tunes if t[2].method != "fixed"}
-    assert boxes["team-tuning-goal"] == {(0.01, 100.0)} and boxes["team-tuning-goal-wide"] == {(0.01, 1000.0)}
+    assert boxes["team-tuning-goal"] == boxes["team-tuning-goal-predict"] == {(0.01, 100.0)}
     suite = load_tune_study(specs / "team-suite-tuning.yaml")
     assert len(suite.groups) == len(list((ROOT / "worlds/team-suite").glob("*.yaml")))
