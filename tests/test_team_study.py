@@ -160,7 +160,7 @@ def test_the_study_specs_make_the_runs_and_tunes_the_docs_report(tmp_path):
         ("team-tuning", 2),
         ("team-tuning-predict", 2),
         ("team-tuning-goal", 2),
-        ("team-tuning-goal-wide", 1),
+        ("team-tuning-goal-predict", 1),
     ]:
         tunes = tune_dirs(load_tune_study(specs / f"{name}.yaml"), tmp_path)
         assert len(tunes) == 3 * 3 * (1 + methods), name  # worlds x seeds x (fixed + methods)
@@ -168,3 +168,17 @@ def test_the_study_specs_make_the_runs_and_tunes_the_docs_report(tmp_path):
     assert boxes["team-tuning-goal"] == boxes["team-tuning-goal-predict"] == {(0.01, 100.0)}
     suite = load_tune_study(specs / "team-suite-tuning.yaml")
     assert len(suite.groups) == len(list((ROOT / "worlds/team-suite").glob("*.yaml")))
+
+
+def test_a_tune_study_case_passes_its_box_to_every_tune(tmp_path):
+    from pathplan_cli.config.sweep import load_tune_study
+    from pathplan_cli.runs.tune_study import check_study, tune_dirs
+
+    spec = tmp_path / "t.yaml"
+    spec.write_text("experiment: team\nmethods: [cma]\nseeds: [0]\ncases:\n"
+                    "  - {name: s, worlds: [team_swap], budgets: [1000], box: [0.1, 1000]}\n")  # fmt: skip
+    study = load_tune_study(spec)
+    assert {t[2].box for t in tune_dirs(study, tmp_path)} == {(0.1, 1000.0)}
+    spec.write_text(spec.read_text().replace("[0.1, 1000]", "[10, 1]"))
+    with pytest.raises(PathplanError, match=r"t\.yaml: the tune s/.*--box 10,1: empty or inverted"):
+        check_study(load_tune_study(spec), tmp_path)

@@ -129,13 +129,13 @@ def tune_rows(root: Path, n_eval: int) -> list[dict]:
     return rows
 
 
-def _cell(values: list, pct: bool = False) -> str:
+def _cell(values: list, pct: bool = False, unit: str = "seeds") -> str:
     v = [x for x in values if x is not None]
     if not v:
         return "-"
     f = (lambda x: f"{100 * x:.1f} %") if pct else (lambda x: f"{x:.2f}")
     s = f(np.mean(v)) + (f" ± {f(np.std(v, ddof=1))}" if len(v) > 1 else "")
-    return s + (f" ({len(v)} of {len(values)} seeds)" if len(v) < len(values) else "")
+    return s + (f" ({len(v)} of {len(values)} {unit})" if len(v) < len(values) else "")
 
 
 def meets_goal(rows: list[dict]) -> bool:
@@ -148,7 +148,8 @@ def meets_goal(rows: list[dict]) -> bool:
 
 
 def groups(rows: list[dict]) -> dict[tuple[str, str], list[dict]]:
-    """Rows by (world, configuration), in the order first seen, each sorted by seed; of two rows of
+    """Rows by (world, configuration): worlds in the order first seen, configurations untuned, learned,
+    tuned, then ORCA (each kind in the order first seen), each sorted by seed; of two rows of
     the same world, configuration and seed (an untuned planner scored by a learned run and a tune
     alike) the first."""
     out: dict[tuple[str, str], list[dict]] = {}
@@ -156,7 +157,14 @@ def groups(rows: list[dict]) -> dict[tuple[str, str], list[dict]]:
         same = out.setdefault((r["world"], r["config"]), [])
         if all(x["seed"] != r["seed"] for x in same):
             same.append(r)
-    return {k: sorted(v, key=lambda r: r["seed"]) for k, v in out.items()}
+    worlds = list(dict.fromkeys(w for w, _ in out))
+    keys = sorted(out, key=lambda k: (worlds.index(k[0]), _rank(k[1])))  # stable within a kind
+    return {k: sorted(out[k], key=lambda r: r["seed"]) for k in keys}
+
+
+def _rank(config: str) -> int:
+    """Untuned, learned, tuned, then ORCA; the order seen within each."""
+    return next((i for i, p in enumerate(("untuned", "learned", "tuned")) if config.startswith(p)), 3)
 
 
 def by_family(rows: list[dict], index: Path) -> list[dict]:
@@ -195,7 +203,7 @@ def table(rows: list[dict], unit: str = "seeds") -> str:
         for (w, config), rs in g.items():
             if w != world:
                 continue
-            cells = [_cell([r["metrics"][k] for r in rs], pct=k.endswith("rate")) for k, _ in COLUMNS]
+            cells = [_cell([r["metrics"][k] for r in rs], k.endswith("rate"), unit) for k, _ in COLUMNS]
             seeds = ", ".join(str(r["seed"]) for r in rs) if len(rs) <= 5 else f"{len(rs)}"
             episodes = f"{max(r['episodes'] for r in rs):,}"
             met = sum(meets_goal([r]) for r in rs)

@@ -230,8 +230,9 @@ def team_study(
         f"Each metric over {n_eval:,} stochastic episodes (T as learned) per seed, evaluation seed 1000 + seed "
         f"(ORCA: its sweep's own episodes and seed); mean ± sd over "
         + ("seeds" if index is None else "the family's worlds (each world's mean over seeds)")
-        + "; goal: success ≥ 95 % and robot-robot contacts ≤ 1 % on every seed. "
-        f"`pathplan report team-study {' '.join(str(s) for s in sweep_dirs)}"
+        + "; goal: success ≥ 95 % and robot-robot contacts ≤ 1 % "
+        + ("on every seed. " if index is None else "(goal met: on how many of the family's worlds). ")
+        + f"`pathplan report team-study {' '.join(str(s) for s in sweep_dirs)}"
         + "".join(f" --tunes {t}" for t in tunes or [])
         + (f" --index {index}" if index is not None else "")
         + f" --eval {n_eval}`.\n\n"
