@@ -208,6 +208,18 @@ def log_joint_policy(team: TeamScene, ep, b: np.ndarray, T: float) -> float:
     return total
 
 
+def central_difference(team, ep, b, T, log_policy=None, h=1e-5) -> list[float]:
+    """d ln pi / d b_k of the recorded team episode ``ep`` by a central finite difference, for every k
+    (``log_policy``: ln pi of the episode at given weights, default :func:`log_joint_policy`)."""
+    logp = log_policy or log_joint_policy
+    fd = []
+    for k in range(len(b)):
+        d = np.zeros(len(b))
+        d[k] = h
+        fd.append((logp(team, ep, b + d, T) - logp(team, ep, b - d, T)) / (2 * h))
+    return fd
+
+
 def test_team_eligibility_is_the_gradient_of_the_log_joint_policy():
     w = load_world("team_together")
     exp = parse(
@@ -218,13 +230,7 @@ def test_team_eligibility_is_the_gradient_of_the_log_joint_policy():
     T = 5.0
     ep = team_rollout(team, b, T, exp.reward, np.random.default_rng(4).random(team.draws))
     assert ep.steps > 10 and np.abs(ep.eligibility[3:]).min() > 1e-3  # the interaction columns matter
-    h = 1e-5
-    fd = []
-    for k in range(len(b)):
-        d = np.zeros(len(b))
-        d[k] = h
-        fd.append((log_joint_policy(team, ep, b + d, T) - log_joint_policy(team, ep, b - d, T)) / (2 * h))
-    np.testing.assert_allclose(ep.eligibility, fd, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(ep.eligibility, central_difference(team, ep, b, T), rtol=1e-5, atol=1e-6)
     # the team's eligibility is the sum of the robots'
     np.testing.assert_allclose(ep.eligibility, sum(r.eligibility for r in ep.robots), rtol=1e-12)
 

@@ -8,7 +8,7 @@ import pytest
 import yaml
 from runs_helpers import SMALL
 from test_env_team import check_same_episode, planner, play
-from test_team import robot, team_experiment, team_world
+from test_team import central_difference, robot, team_experiment, team_world
 from test_team_kernel import assert_agree
 
 from pathplan_cli.config import Experiment, World, load_experiment, load_world, parse
@@ -55,13 +55,9 @@ def test_predictive_eligibility_is_the_gradient_of_the_log_joint_policy():
     T = 5.0
     ep = team_rollout(team, b, T, exp.reward, np.random.default_rng(4).random(team.draws))
     assert ep.steps > 10 and np.abs(ep.eligibility[3:]).min() > 1e-3  # the interaction columns matter
-    h = 1e-5
-    fd = []
-    for k in range(len(b)):
-        d = np.zeros(len(b))
-        d[k] = h
-        fd.append((log_joint_policy(team, ep, b + d, T) - log_joint_policy(team, ep, b - d, T)) / (2 * h))
-    np.testing.assert_allclose(ep.eligibility, fd, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        ep.eligibility, central_difference(team, ep, b, T, log_joint_policy), rtol=1e-5, atol=1e-6
+    )
 
 
 def test_head_on_the_predictive_repulsion_slows_down_where_the_plain_one_collides():

@@ -33,6 +33,18 @@ def _targets(paths: list[Path], flag: str, force: bool) -> None:
         check_output(p, flag, p.suffix, force)
 
 
+def _check_doc(doc: Path, marker: str, force: bool) -> None:
+    """A ``--doc`` to rewrite between its ``marker`` markers: a file that has them, and ``--force``."""
+    from pathplan_cli.analysis import report as rp
+
+    if not doc.is_file():
+        raise PathplanError(f"--doc {doc}: no such file")
+    if not rp.replace_block(doc.read_text(), marker, "")[1]:
+        raise PathplanError(f"--doc {doc}: no <!-- {marker}:begin --> ... <!-- {marker}:end --> markers")
+    if not force:
+        raise PathplanError(f"--doc {doc}: would be rewritten between its markers (pass --force)")
+
+
 def _write(path: Path, text: str) -> None:
     from pathplan_cli.runs.outputs import write_via_tmp
 
@@ -115,12 +127,7 @@ def team(
 
     dirs = [d for s in sweep_dirs for d in tr.run_dirs(_sweep_dir(s))]
     if doc is not None:
-        if not doc.is_file():
-            raise PathplanError(f"--doc {doc}: no such file")
-        if not rp.replace_block(doc.read_text(), marker, "")[1]:
-            raise PathplanError(f"--doc {doc}: no <!-- {marker}:begin --> ... <!-- {marker}:end --> markers")
-        if not force:
-            raise PathplanError(f"--doc {doc}: would be rewritten between its markers (pass --force)")
+        _check_doc(doc, marker, force)
     if json_out is not None:
         _targets([json_out], "--json", force)
     if figures is not None:
@@ -205,12 +212,7 @@ def team_study(
         if not ts.tune_dirs(t):
             raise PathplanError(f"--tunes {t}: no finished tune in it (a folder with tune.json and result.json)")
     if doc is not None:
-        if not doc.is_file():
-            raise PathplanError(f"--doc {doc}: no such file")
-        if not rp.replace_block(doc.read_text(), marker, "")[1]:
-            raise PathplanError(f"--doc {doc}: no <!-- {marker}:begin --> ... <!-- {marker}:end --> markers")
-        if not force:
-            raise PathplanError(f"--doc {doc}: would be rewritten between its markers (pass --force)")
+        _check_doc(doc, marker, force)
     _targets([p for p in (json_out, figure) if p is not None], "--json/--figure", force)
     dirs = [d for s in sweep_dirs for d in tr.run_dirs(_sweep_dir(s))]
     results, orca = [], []
