@@ -74,6 +74,8 @@ def test_an_orca_sweep_on_a_process_pool_gives_the_rows_of_evaluate_planner_orca
         assert len(list(run.glob("log-*.mcap"))) == 1
     replay = invoke("replay", got[0]["run_dir"], "--episode", 5)
     assert replay.exit_code == 0, replay.output
+    md = (out / "summary.md").read_text()  # said as ORCA's, not as a learned run's
+    assert "ORCA evaluations (planner: orca), no learning" in md and "initial weights" not in md
 
 
 def test_a_half_done_orca_sweep_is_finished_by_running_it_again(tmp_path):

@@ -152,11 +152,15 @@ def _ms(xs: list[float]) -> str:
 
 def markdown(keys: list[str], recs: list[RunRecord], rows: list[dict], window: int) -> str:
     counts = {s: sum(r.status == s for r in recs) for s in ("done", "interrupted", "failed")}
+    orca = bool(recs) and all((r.run_dir / RUN_FILE).is_file() for r in recs if r.status == "done")
     lines = [
         "# Sweep summary",
         "",
         f"{len(recs)} runs: " + ", ".join(f"{n} {s}" for s, n in counts.items() if n) + ".",
-        f"R_before: the stochastic policy at the initial weights ({window:,} episodes, no learning); "
+        "ORCA evaluations (planner: orca), no learning: R_before and R_last are the mean R of each point's "
+        "ORCA episodes, one evaluation; no gain."
+        if orca
+        else f"R_before: the stochastic policy at the initial weights ({window:,} episodes, no learning); "
         f"R_last: the mean of the last {window:,} learning episodes; gain = R_last - R_before.",
         "",
         "| world | setting | runs | R_before | R_last | gain | collision rate | arrival rate |",
@@ -176,7 +180,11 @@ def markdown(keys: list[str], recs: list[RunRecord], rows: list[dict], window: i
             "",
             "## Teams",
             "",
-            f"The team's metrics before -> after learning: the stochastic team at the initial and at the learned "
+            "The team's metrics of each point's ORCA episodes, seeded with its seed (what `pathplan evaluate WORLD "
+            "--planner orca --episodes N --seed S` reports), before and after alike: ORCA learns nothing; mean ± sd "
+            "over the setting's runs."
+            if orca
+            else f"The team's metrics before -> after learning: the stochastic team at the initial and at the learned "
             f"weights, {window:,} episodes each, seeded with the run's seed (what `pathplan evaluate --from RUN "
             f"--episodes {window}` reports); mean ± sd over the setting's runs.",
             "",
