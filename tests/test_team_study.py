@@ -182,3 +182,18 @@ def test_a_tune_study_case_passes_its_box_to_every_tune(tmp_path):
     spec.write_text(spec.read_text().replace("[0.1, 1000]", "[10, 1]"))
     with pytest.raises(PathplanError, match=r"t\.yaml: the tune s/.*--box 10,1: empty or inverted"):
         check_study(load_tune_study(spec), tmp_path)
+
+
+def test_a_tune_study_without_doc_prints_its_tables_and_writes_only_into_its_out(tmp_path, monkeypatch):
+    spec = tmp_path / "t.yaml"
+    spec.write_text("experiment: team\nmethods: [cma]\nseeds: [0]\ncases:\n"
+                    "  - {name: s, worlds: [team_swap], budgets: [400], holdout: 20, n: 20}\n")  # fmt: skip
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)  # a docs/ here would be the default --docs of a --doc run
+    res = invoke("report", "tuning", spec, "--out", tmp_path / "t")
+    assert res.exit_code == 0, res.output
+    assert "| s | 400 | cma |" in res.output and list(work.iterdir()) == []
+    assert (tmp_path / "t" / "tuning-s-400.png").is_file()
+    again = invoke("report", "tuning", spec, "--out", tmp_path / "t")  # finished tunes are kept, the tables again
+    assert again.exit_code == 0 and "| s | 400 | cma |" in again.output

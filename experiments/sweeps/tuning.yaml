@@ -1,5 +1,5 @@
 # docs/tuning.md, "The comparison": every method of `pathplan tune` at equal episode budgets.
-# Run and report: pathplan report tuning experiments/sweeps/tuning.yaml --out runs/tune-comparison
+# Run and report: pathplan report tuning experiments/sweeps/tuning.yaml --out runs/tune-comparison --doc docs/tuning.md --force
 # The cases run in this order, one tune at a time, so that a study stopped early has the cheap
 # parts complete; a finished tune is kept, a stopped one is run again.
 name: tuning

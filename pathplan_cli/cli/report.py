@@ -252,15 +252,18 @@ def team_study(
 def tuning(
     spec: Annotated[Path, typer.Argument(help="A study of tunes (experiments/sweeps/tuning.yaml).")],
     out_dir: Annotated[Path, typer.Option("--out", "-o", help="The study's tunes.")] = Path("runs/tune-comparison"),
-    doc: Annotated[Path, typer.Option("--doc", help="Markdown file whose tune markers get the tables.")] = Path(
-        "docs/tuning.md"
-    ),
-    docs: DocsOpt = Path("docs"),
+    doc: Annotated[
+        Path | None,
+        typer.Option("--doc", help="Markdown file whose tune markers get the tables (docs/tuning.md); default: none."),
+    ] = None,
+    docs: Annotated[
+        Path | None, typer.Option("--docs", help="Folder the figures go to (default: --out, or docs with --doc).")
+    ] = None,
     no_run: Annotated[bool, typer.Option("--no-run", help="Report the tunes there are; run none.")] = False,
     force: ForceOpt = False,
 ) -> None:
-    """Run every tune of the study not yet finished (one at a time, resumable), then write its tables
-    between the tune markers of --doc and its figures into --docs."""
+    """Run every tune of the study not yet finished (one at a time, resumable), then print its tables;
+    with --doc, write them between its tune markers and the figures into --docs."""
     import hashlib
     import os
     import platform
@@ -274,14 +277,10 @@ def tuning(
 
     study = load_tune_study(spec)
     tune_study.check_study(study, out_dir)
-    if not doc.is_file():
-        raise PathplanError(f"--doc {doc}: no such file")
-    if not rp.replace_block(doc.read_text(), "tune", "")[1]:
-        raise PathplanError(f"--doc {doc}: no <!-- tune:begin --> ... <!-- tune:end --> markers")
-    if not force:
-        raise PathplanError(
-            f"--doc {doc}: would be rewritten between its markers, figures in {docs} replaced (pass --force)"
-        )
+    if doc is not None:
+        docs = docs or Path("docs")
+        _check_doc(doc, "tune", force)
+    docs = docs or out_dir
     if not no_run:
 
         def done(d: Path, res, total: float) -> None:
@@ -309,9 +308,10 @@ def tuning(
     together = list(dict.fromkeys(g.name for g in study.groups if len(g.files) > 1 or "/" not in g.name))
     alone = next((g.name.split("/")[0] for g in study.groups if "/" in g.name), None)
     text, files = tr.study_document(recs, together, tuple(study.spec.methods), docs, footer, alone)
-    _write(doc, rp.replace_block(doc.read_text(), "tune", text)[0])
+    if doc is not None:
+        _write(doc, rp.replace_block(doc.read_text(), "tune", text)[0])
     out.print(text, highlight=False, markup=False, soft_wrap=True)
-    out.print("wrote " + ", ".join(str(f) for f in [doc, *files]), highlight=False, soft_wrap=True)
+    out.print("wrote " + ", ".join(str(f) for f in [*([doc] if doc else []), *files]), highlight=False, soft_wrap=True)
 
 
 def group(wrap: Callable[[Callable], Callable]) -> typer.Typer:
