@@ -100,24 +100,37 @@ def trace(run_dir: Path, window: int) -> list[dict]:
     return rows
 
 
+def evaluation(run_dir: Path, n_eval: int):
+    """A learned team run's ``(team, b_initial, b_learned, learn seconds, before, after)``: the team's
+    metrics at the initial and the learned weights over ``n_eval`` stochastic episodes, seed
+    ``EVAL_SEED + seed``."""
+    from pathplan_cli.core.team import TeamScene
+    from pathplan_cli.learn.runner import runner_for
+    from pathplan_cli.learn.team_metrics import team_episodes, team_stats
+
+    world, exp = _inputs(run_dir)
+    team = TeamScene.build(world, exp)
+    runner, _ = runner_for(team, exp)
+    b0, b, wall = _weights(run_dir)
+    b0 = np.tile(b0, (b.shape[0], 1)) if b.ndim == 2 else b0
+    seed = EVAL_SEED + exp.learning.seed
+    before = team_stats(team_episodes(team, exp, b0, n_eval, seed, runner))
+    after = team_stats(team_episodes(team, exp, b, n_eval, seed, runner))
+    return team, b0, b, wall, before, after
+
+
 def score(run_dir: Path, n_eval: int, window: int = 100_000) -> dict:
     """One run: the record of docs/team-results.json."""
-    from pathplan_cli.core.team import TeamScene, is_team, team_rollout
-    from pathplan_cli.learn.runner import runner_for
-    from pathplan_cli.learn.team_metrics import describe_team, team_episodes, team_stats
+    from pathplan_cli.core.team import is_team, team_rollout
+    from pathplan_cli.learn.team_metrics import describe_team
 
     world, exp = _inputs(run_dir)
     if not is_team(world, exp):
         raise PathplanError(f"{run_dir}: a run of one robot, not of a team (a sweep of a team*.yaml spec)")
     if is_orca(run_dir):
         return _score_orca(run_dir, world, exp, n_eval, window)
-    team = TeamScene.build(world, exp)
-    runner, _ = runner_for(team, exp)
-    b0, b, wall = _weights(run_dir)
-    b0 = np.tile(b0, (b.shape[0], 1)) if b.ndim == 2 else b0
+    team, b0, b, wall, before, after = evaluation(run_dir, n_eval)
     seed = exp.learning.seed
-    before = team_stats(team_episodes(team, exp, b0, n_eval, EVAL_SEED + seed, runner))
-    after = team_stats(team_episodes(team, exp, b, n_eval, EVAL_SEED + seed, runner))
     det0 = team_rollout(team, b0, exp.policy.temperature, exp.reward)
     det1 = team_rollout(team, b, exp.policy.temperature, exp.reward)
     return {

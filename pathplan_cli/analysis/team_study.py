@@ -3,7 +3,7 @@
 One *row* per (world, configuration, seed): the team's metrics (``learn.team_metrics``) over
 ``n_eval`` stochastic episodes with evaluation seed ``EVAL_SEED + seed``, from
 
-* learned runs (finished sweeps, :func:`pathplan_cli.analysis.team_report.score`): the learned
+* learned runs (finished sweeps, :func:`pathplan_cli.analysis.team_report.evaluation`): the learned
   weights as the configuration the run's experiment names, and the initial weights as "untuned";
 * tunes (``pathplan tune`` directories): the returned weights, as "tuned by <method>";
 * ORCA evaluations: their records as they are.
@@ -39,7 +39,7 @@ def label(exp) -> str:
     parts = []
     if exp.reward.team == "goal":
         parts.append("team-goal reward")
-    if rep is not None and getattr(rep, "predict", False):
+    if _terms(exp) == "predictive repulsion":
         parts.append("predictive repulsion")
     if rep is None:
         parts.append("no repulsion")
@@ -50,27 +50,37 @@ def label(exp) -> str:
     return ", ".join(parts) if parts else "the paper's rule"
 
 
-def learned_rows(results: list[dict]) -> list[dict]:
-    """Rows of the learned runs (records of ``team_report.score``), and "untuned" rows from their initial
+def _terms(exp) -> str:
+    """What fixed weights plan with: the paper's terms, or the predictive repulsion."""
+    rep = dict(exp.objective.interaction_terms()).get("rep")
+    return "predictive repulsion" if rep is not None and rep.predict else "the paper's terms"
+
+
+def learned_rows(run_dirs: list[Path], n_eval: int) -> list[dict]:
+    """Rows of learned team runs (``team_report.evaluation``), and "untuned" rows from their initial
     weights: one per term matrix (with or without the predictive repulsion; the reward and clipping
     do not change what fixed weights do), from the first run that has it."""
     from pathplan_cli import config
+    from pathplan_cli.analysis.team_report import evaluation
+    from pathplan_cli.core.team import is_team
 
     rows, seen = [], set()
-    for r in results:
-        exp = config.load_experiment(Path(r["run_dir"]) / "experiment.yaml")
-        common = {"world": r["world"], "seed": r["seed"]}
-        terms = "predictive repulsion" if "predictive repulsion" in label(exp) else "the paper's terms"
-        if (r["world"], terms, r["seed"]) not in seen:
-            seen.add((r["world"], terms, r["seed"]))
-            rows.append({**common, "config": f"untuned: {terms}", "metrics": r["before"], "episodes": 0})
+    for d in run_dirs:
+        world, exp = config.load_world(d / "world.yaml"), config.load_experiment(d / "experiment.yaml")
+        if not is_team(world, exp):
+            raise PathplanError(f"{d}: a run of one robot, not of a team")
+        _, _, b, _, before, after = evaluation(d, n_eval)
+        common = {"world": world.name, "seed": exp.learning.seed}
+        if (world.name, _terms(exp), exp.learning.seed) not in seen:
+            seen.add((world.name, _terms(exp), exp.learning.seed))
+            rows.append({**common, "config": f"untuned: {_terms(exp)}", "metrics": before, "episodes": 0})
         rows.append(
             {
                 **common,
                 "config": f"learned: {label(exp)}",
-                "metrics": r["after"],
-                "episodes": r["episodes"],
-                "weights": r["b_learned"],
+                "metrics": after,
+                "episodes": exp.learning.episodes,
+                "weights": b.tolist(),
             }
         )
     return rows
@@ -87,42 +97,39 @@ def orca_row(run_dir: Path) -> dict:
     return {"world": world.name, "config": ORCA, "seed": exp.learning.seed, "episodes": 0, "metrics": doc["team"]}
 
 
-def tune_dirs(root: Path) -> list[Path]:
-    """Every finished tune under ``root`` (a directory with ``tune.json`` and ``result.json``), sorted."""
-    return sorted(p.parent for p in root.rglob("result.json") if (p.parent / "tune.json").is_file())
-
-
 def tune_rows(root: Path, n_eval: int) -> list[dict]:
-    """Rows of the tunes under ``root``: each tune's returned weights on each of its worlds."""
+    """Rows of the finished tunes under ``root`` (``tune_report.records``): each tune's returned weights on
+    each of its worlds; a ``fixed`` tune's weights as "untuned"."""
     from pathplan_cli import config
+    from pathplan_cli.analysis.tune_report import records
     from pathplan_cli.core.team import TeamScene, is_team
     from pathplan_cli.learn.runner import runner_for
     from pathplan_cli.learn.team_metrics import team_summary
 
     rows = []
-    for d in tune_dirs(root):
-        res = json.loads((d / "result.json").read_text())
+    for rec in records(root):
+        d = rec["dir"]
         exp = config.load_experiment(d / "experiment.yaml")
+        lo, hi = json.loads((d / "tune.json").read_text()).get("box", (0.01, 100.0))
+        how = _terms(exp) + (", team-goal reward" if exp.reward.team == "goal" else "")
+        how += f", box [{lo:g}, {hi:g}]" if (lo, hi) != (0.01, 100.0) else ""
+        b = np.asarray(rec["weights"], float)
+        used = json.loads((d / "result.json").read_text())["used"]
         for wf in sorted((d / "worlds").glob("*.yaml")):
             world = config.load_world(wf)
             if not is_team(world, exp):
                 raise PathplanError(f"{d}: a tune of one robot ({world.name}), not of a team")
             team = TeamScene.build(world, exp)
             runner, _ = runner_for(team, exp)
-            b = np.asarray(res["weights"], float)
-            m = team_summary(team, exp, b, n_eval, EVAL_SEED + int(res["seed"]), runner)
-            terms = "predictive repulsion" if "predictive repulsion" in label(exp) else "the paper's terms"
-            fixed = res["method"] == "fixed"  # the experiment's weights: the untuned planner
-            lo, hi = json.loads((d / "tune.json").read_text()).get("box", (0.01, 100.0))
-            how = terms + (", team-goal reward" if exp.reward.team == "goal" else "")
-            how += f", box [{lo:g}, {hi:g}]" if (lo, hi) != (0.01, 100.0) else ""
             rows.append(
                 {
                     "world": world.name,
-                    "config": f"untuned: {terms}" if fixed else f"tuned by {res['method']}: {how}",
-                    "seed": int(res["seed"]),
-                    "episodes": int(res["used"]),
-                    "metrics": m,
+                    "config": f"untuned: {_terms(exp)}"
+                    if rec["method"] == "fixed"
+                    else f"tuned by {rec['method']}: {how}",
+                    "seed": int(rec["seed"]),
+                    "episodes": int(used),
+                    "metrics": team_summary(team, exp, b, n_eval, EVAL_SEED + int(rec["seed"]), runner),
                     "weights": b.tolist(),
                 }
             )

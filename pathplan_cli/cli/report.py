@@ -205,24 +205,20 @@ def team_study(
     from pathplan_cli.analysis import report as rp
     from pathplan_cli.analysis import team_report as tr
     from pathplan_cli.analysis import team_study as ts
+    from pathplan_cli.analysis.tune_report import records
 
     if index is not None and not index.is_file():
         raise PathplanError(f"--index {index}: no such file")
     for t in tunes or []:
-        if not ts.tune_dirs(t):
+        if not records(t):
             raise PathplanError(f"--tunes {t}: no finished tune in it (a folder with tune.json and result.json)")
     if doc is not None:
         _check_doc(doc, marker, force)
     _targets([p for p in (json_out, figure) if p is not None], "--json/--figure", force)
     dirs = [d for s in sweep_dirs for d in tr.run_dirs(_sweep_dir(s))]
-    results, orca = [], []
-    for d in dirs:
-        if tr.is_orca(d):
-            orca.append(ts.orca_row(d))
-            continue
-        results.append(tr.score(d, n_eval, window=10**9))
-        err.print(f"scored {d}", highlight=False)
-    rows = ts.learned_rows(results)
+    rows = ts.learned_rows([d for d in dirs if not tr.is_orca(d)], n_eval)
+    err.print(f"scored {len(rows)} rows of the learned runs", highlight=False)
+    orca = [ts.orca_row(d) for d in dirs if tr.is_orca(d)]
     for t in tunes or []:
         rows += ts.tune_rows(t, n_eval)
         err.print(f"scored the tunes in {t}", highlight=False)
