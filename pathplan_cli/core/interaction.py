@@ -40,14 +40,8 @@ def repulsion_term(
     if others_next is None:
         d = np.hypot(r_next[:, None, 0] - others[None, :, 0], r_next[:, None, 1] - others[None, :, 1])
     else:
-        d = planar.point_segment_distance(
-            0.0,
-            0.0,
-            (r[0] - others[:, 0])[None, :],
-            (r[1] - others[:, 1])[None, :],
-            r_next[:, None, 0] - others_next[None, :, 0],
-            r_next[:, None, 1] - others_next[None, :, 1],
-        )
+        # (K, R-1): candidate k against robot j, the contact test's own closest approach
+        d = closest_approach(r[:, None, None], r_next.T[:, :, None], others.T[:, None, :], others_next.T[:, None, :])
     g = (d - gap0[None, :]).min(axis=1)
     return np.where(g <= 0.0, D_rr, -(np.minimum(g, L_rr) ** 2))
 
